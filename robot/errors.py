@@ -1,0 +1,38 @@
+"""The robot package's exceptions: one small tree, turned into messages only by the CLI."""
+
+from __future__ import annotations
+
+
+class RobotError(Exception):
+    """Base of every error raised by the robot package."""
+
+
+class ProfileError(RobotError):
+    """A robot profile file is missing, malformed, or holds a bad value.
+
+    The message names the file and the key, e.g. ``paper.toml: controller.k1: must be in [0, 1)``.
+    """
+
+
+class CommandRefused(RobotError):
+    """The robot refused a command; nothing was done. ``reason`` is a short machine word."""
+
+    reason = "refused"
+
+
+class FifoFull(CommandRefused):
+    """A slow command arrived while the FIFO held its capacity of commands."""
+
+    reason = "fifo-full"
+
+
+class OutOfRange(CommandRefused):
+    """A parameter lies outside what the robot accepts (e.g. VELOCITY outside 200..1000)."""
+
+    reason = "out-of-range"
+
+
+class WrongMode(CommandRefused):
+    """The command is not allowed in the robot's present mode (e.g. a manual move in AUTO)."""
+
+    reason = "wrong-mode"
