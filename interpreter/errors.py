@@ -1,7 +1,37 @@
-"""The interpreter's exceptions."""
+"""The interpreter's exceptions.
+
+    InterpreterError
+    +-- ProgramError         static problems found before anything runs (all of them)
+    +-- ProgramRuntimeError  a problem that stopped a running program (one)
+
+Both carry :class:`interpreter.diagnostics.Diagnostic` values; only the CLI turns them into
+output and exit codes.
+"""
 
 from __future__ import annotations
+
+from interpreter.diagnostics import Diagnostic
 
 
 class InterpreterError(Exception):
     """Base of every error raised by the interpreter package."""
+
+
+class ProgramError(InterpreterError):
+    """A program has static errors; ``diagnostics`` holds every one found, in source order."""
+
+    def __init__(self, diagnostics: list[Diagnostic], source: str | None = None) -> None:
+        self.diagnostics: tuple[Diagnostic, ...] = tuple(diagnostics)
+        self.source = source
+        first = self.diagnostics[0].headline() if self.diagnostics else "program has errors"
+        more = len(self.diagnostics) - 1
+        super().__init__(first + (f" (and {more} more)" if more > 0 else ""))
+
+
+class ProgramRuntimeError(InterpreterError):
+    """A running program stopped: ``diagnostic`` says where (the statement) and why."""
+
+    def __init__(self, diagnostic: Diagnostic, source: str | None = None) -> None:
+        self.diagnostic = diagnostic
+        self.source = source
+        super().__init__(diagnostic.headline())

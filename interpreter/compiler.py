@@ -1,0 +1,432 @@
+"""The compiler: a checked :class:`~interpreter.nodes.Program` -> a flat list of closures.
+
+Each statement becomes one instruction, a closure of no arguments that does its work on the
+:class:`~interpreter.state.MachineState` it was compiled against and returns the index of the
+next instruction (a jump is just another return value). Two return values are special:
+:data:`HALT` (the program ended) and, for a command, ``-(next + 2)``: the command is in
+``state.out`` and the evaluator hands it out before going on at ``next``.
+
+Expressions compile to closures returning Python ints. ``+ - *`` chains are computed exactly
+and reduced by :func:`~interpreter.int16.wrap16` where a value is used (by ``/ % ^``, a
+comparison, an assignment, a command, a loop); since these three operations commute with
+reduction modulo 65536 the result is the same as wrapping after every operation.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable
+
+from interpreter.int16 import INT16_MAX, INT16_MIN, wrap16
+from interpreter.nodes import (
+    Assign,
+    Binary,
+    Command,
+    End,
+    Expr,
+    For,
+    Gosub,
+    Goto,
+    If,
+    Next,
+    Num,
+    Program,
+    Return,
+    Span,
+    Statement,
+    Unary,
+    Var,
+)
+from interpreter.state import MachineState
+from interpreter.units import cm_to_mm, deg_to_rad
+from robot import commands as rc
+from robot.errors import OutOfRange
+
+HALT = -1
+"""What an instruction returns when the program ends."""
+
+Instruction = Callable[[], int]
+ExprFn = Callable[[], int]
+
+
+class Fault(Exception):
+    """A runtime error inside an instruction: ``message``, and ``span`` when more precise
+    than the statement (e.g. the ``/`` that divided by zero). The evaluator turns it into a
+    :class:`~interpreter.errors.ProgramRuntimeError`; it never leaves the package."""
+
+    def __init__(self, message: str, span: Span | None = None) -> None:
+        super().__init__(message)
+        self.message = message
+        self.span = span
+
+
+# -- expressions -------------------------------------------------------------------------
+
+
+def _div(a: int, b: int, span: Span) -> int:
+    if b == 0:
+        raise Fault("division by zero", span)
+    return wrap16(int(a / b))  # exact for int16 operands; truncates toward zero as C does
+
+
+def _mod(a: int, b: int, span: Span) -> int:
+    if b == 0:
+        raise Fault("division by zero (in %)", span)
+    return a - b * int(a / b)  # the sign of the dividend, as C's %
+
+
+def _pow(a: int, b: int, span: Span) -> int:
+    if b >= 0:
+        return wrap16(pow(a, b, 65536))
+    if a == 0:
+        raise Fault("division by zero (0 to a negative power)", span)
+    if a == 1:
+        return 1
+    if a == -1:
+        return -1 if b % 2 else 1
+    return 0  # 1 / a**|b| truncated toward zero
+
+
+_EXACT = {"+": operator.add, "-": operator.sub, "*": operator.mul}
+_WRAPPED = {"/": _div, "%": _mod, "^": _pow}
+
+
+class _ExprCompiler:
+    """Compiles expressions against one variables list ``v``."""
+
+    def __init__(self, v: list[int]) -> None:
+        self.v = v
+
+    def const(self, node: Expr) -> int | None:
+        """The value of a constant expression (wrapped), or None; raises Fault if it must
+        fail (a constant division by zero is still reported when it runs, not here)."""
+        if isinstance(node, Num):
+            return node.value
+        if isinstance(node, Unary):
+            inner = self.const(node.operand)
+            if inner is None:
+                return None
+            return wrap16(-inner) if node.op == "-" else inner
+        if isinstance(node, Binary):
+            left = self.const(node.left)
+            right = self.const(node.right)
+            if left is None or right is None:
+                return None
+            if node.op in _EXACT:
+                return wrap16(_EXACT[node.op](left, right))
+            try:
+                return _WRAPPED[node.op](left, right, node.span)
+            except Fault:
+                return None
+        return None
+
+    def exact(self, node: Expr) -> ExprFn:
+        """A closure whose value is congruent to the expression modulo 65536."""
+        v = self.v
+        c = self.const(node)
+        if c is not None:
+            return lambda: c
+        if isinstance(node, Var):
+            i = node.index
+            return lambda: v[i]
+        if isinstance(node, Unary):
+            f = self.exact(node.operand)
+            if node.op == "+":
+                return f
+            return lambda: -f()
+        assert isinstance(node, Binary)
+        if node.op in _EXACT:
+            return self._exact_binary(node)
+        return self.wrapped(node)
+
+    def _exact_binary(self, node: Binary) -> ExprFn:
+        v = self.v
+        op = node.op
+        lc, rc_ = self.const(node.left), self.const(node.right)
+        left, right = node.left, node.right
+        if isinstance(left, Var) and rc_ is not None:
+            i, k = left.index, rc_
+            if op == "+":
+                return lambda: v[i] + k
+            if op == "-":
+                return lambda: v[i] - k
+            return lambda: v[i] * k
+        if isinstance(left, Var) and isinstance(right, Var):
+            i, j = left.index, right.index
+            if op == "+":
+                return lambda: v[i] + v[j]
+            if op == "-":
+                return lambda: v[i] - v[j]
+            return lambda: v[i] * v[j]
+        f = self.exact(left)
+        g = self.exact(right)
+        if rc_ is not None:
+            k = rc_
+            if op == "+":
+                return lambda: f() + k
+            if op == "-":
+                return lambda: f() - k
+            return lambda: f() * k
+        if lc is not None:
+            k = lc
+            if op == "+":
+                return lambda: k + g()
+            if op == "-":
+                return lambda: k - g()
+            return lambda: k * g()
+        if op == "+":
+            return lambda: f() + g()
+        if op == "-":
+            return lambda: f() - g()
+        return lambda: f() * g()
+
+    def wrapped(self, node: Expr) -> ExprFn:
+        """A closure whose value is the expression's int16 value."""
+        v = self.v
+        c = self.const(node)
+        if c is not None:
+            return lambda: c
+        if isinstance(node, Var):
+            i = node.index
+            return lambda: v[i]
+        if isinstance(node, Binary) and node.op in _WRAPPED:
+            fn = _WRAPPED[node.op]
+            span = node.span
+            f = self.wrapped(node.left)
+            rc_ = self.const(node.right)
+            if rc_ is not None and rc_ != 0:
+                k = rc_
+                return lambda: fn(f(), k, span)
+            g = self.wrapped(node.right)
+            return lambda: fn(f(), g(), span)
+        e = self.exact(node)
+        return lambda: wrap16(e())
+
+
+# -- commands ----------------------------------------------------------------------------
+
+_SLOW_BUILDERS: dict[str, Callable[[list[int]], rc.Command]] = {
+    "GO": lambda a: rc.Go(cm_to_mm(a[0]), cm_to_mm(a[1]), deg_to_rad(a[2]), cm_to_mm(a[3])),
+    "GOREL": lambda a: rc.GoRel(cm_to_mm(a[0]), cm_to_mm(a[1]), deg_to_rad(a[2]),
+                                cm_to_mm(a[3])),
+    "STOP": lambda a: rc.Stop(cm_to_mm(a[0]), cm_to_mm(a[1]), deg_to_rad(a[2])),
+    "SPIN": lambda a: rc.Spin(deg_to_rad(a[0])),
+    "VELOCITY": lambda a: rc.Velocity(float(a[0])),
+}
+"""Slow commands from their program values (cm, degrees, mm/s)."""
+
+_FAST_BUILDERS: dict[str, Callable[[list[int]], rc.Command]] = {
+    "LOGON": lambda a: rc.Logon(),
+    "LOGOFF": lambda a: rc.Logoff(),
+    "MANUAL": lambda a: rc.Manual(),
+    "AUTO": lambda a: rc.Auto(),
+    "GET": lambda a: rc.Get(),
+    "GGET": lambda a: rc.GGet(),
+    "SET": lambda a: rc.SetPose(cm_to_mm(a[0]), cm_to_mm(a[1]), deg_to_rad(a[2])),
+    "GSET": lambda a: rc.GSetPose(cm_to_mm(a[0]), cm_to_mm(a[1]), deg_to_rad(a[2])),
+    "HOLD": lambda a: rc.Hold(),
+    "START": lambda a: rc.Start(),
+    "CANCEL": lambda a: rc.Cancel(),
+}
+"""Fast commands from their program values after the robot number."""
+
+
+def _make(name: str, build: Callable[[list[int]], rc.Command], values: list[int]) -> rc.Command:
+    try:
+        return build(values)
+    except OutOfRange as exc:
+        shown = " ".join(str(x) for x in values)
+        raise Fault(f"{name} {shown}: the robot refuses it: {exc}") from None
+
+
+# -- statements --------------------------------------------------------------------------
+
+
+class _Compiler:
+    def __init__(self, program: Program, state: MachineState, gosub_depth: int) -> None:
+        self.program = program
+        self.st = state
+        self.ex = _ExprCompiler(state.variables)
+        self.gosub_depth = gosub_depth
+        self.next_of = program.loops
+        self.for_of = {nxt: head for head, nxt in program.loops.items()}
+
+    def statement(self, index: int, stmt: Statement) -> Instruction:
+        nxt = index + 1
+        st = self.st
+        v = st.variables
+        if isinstance(stmt, Assign):
+            t = stmt.target.index
+            f = self.ex.exact(stmt.value)
+
+            def assign() -> int:
+                v[t] = wrap16(f())
+                return nxt
+
+            return assign
+        if isinstance(stmt, Goto):
+            target = self.program.labels[stmt.label]
+            return lambda: target
+        if isinstance(stmt, Gosub):
+            return self._gosub(stmt, nxt)
+        if isinstance(stmt, Return):
+            return self._return()
+        if isinstance(stmt, End):
+            return lambda: HALT
+        if isinstance(stmt, If):
+            return self._if(index, stmt, nxt)
+        if isinstance(stmt, For):
+            return self._for(index, stmt)
+        if isinstance(stmt, Next):
+            return self._next(index, stmt)
+        assert isinstance(stmt, Command)
+        return self._command(stmt, nxt)
+
+    def _gosub(self, stmt: Gosub, nxt: int) -> Instruction:
+        target = self.program.labels[stmt.label]
+        stack = self.st.gosub_stack
+        fors = self.st.for_stack
+        depth = self.gosub_depth
+
+        def gosub() -> int:
+            if len(stack) >= depth:
+                raise Fault(f"GOSUB nested too deeply (more than {depth} GOSUBs without "
+                            "RETURN; endless recursion?)")
+            stack.append((nxt, len(fors)))
+            return target
+
+        return gosub
+
+    def _return(self) -> Instruction:
+        stack = self.st.gosub_stack
+        fors = self.st.for_stack
+
+        def ret() -> int:
+            if not stack:
+                raise Fault("RETURN without GOSUB")
+            back, depth = stack.pop()
+            del fors[depth:]  # loops begun inside the subroutine end with it
+            return back
+
+        return ret
+
+    def _if(self, index: int, stmt: If, nxt: int) -> Instruction:
+        then = self.statement(index, stmt.then)  # same index: jumps are absolute anyway
+        left = self.ex.wrapped(stmt.left)
+        right = self.ex.wrapped(stmt.right)
+        cmp = {
+            "=": operator.eq, "<>": operator.ne, "<": operator.lt,
+            ">": operator.gt, "<=": operator.le, ">=": operator.ge,
+        }[stmt.relop]
+        k = self.ex.const(stmt.right)
+        if k is not None:
+            return lambda: then() if cmp(left(), k) else nxt
+        return lambda: then() if cmp(left(), right()) else nxt
+
+    def _for(self, index: int, stmt: For) -> Instruction:
+        v = self.st.variables
+        fors = self.st.for_stack
+        i = stmt.var.index
+        start_fn = self.ex.wrapped(stmt.start)
+        end_fn = self.ex.wrapped(stmt.end)
+        body = index + 1
+        after = self.next_of[index] + 1
+
+        def for_() -> int:
+            start = start_fn()
+            limit = end_fn()
+            v[i] = start
+            for k in range(len(fors) - 1, -1, -1):  # re-entering a loop restarts it
+                if fors[k][0] == index:
+                    del fors[k:]
+                    break
+            if start > limit:
+                return after  # the body runs zero times
+            fors.append((index, limit))
+            return body
+
+        return for_
+
+    def _next(self, index: int, stmt: Next) -> Instruction:
+        v = self.st.variables
+        fors = self.st.for_stack
+        head = self.for_of[index]
+        head_stmt = self.program.statements[head]
+        assert isinstance(head_stmt, For)
+        i = head_stmt.var.index
+        name = head_stmt.var.name
+        body = head + 1
+        nxt = index + 1
+
+        def next_() -> int:
+            if not fors or fors[-1][0] != head:
+                for k in range(len(fors) - 1, -1, -1):
+                    if fors[k][0] == head:
+                        del fors[k + 1:]  # inner loops left by GOTO end here
+                        break
+                else:
+                    raise Fault(f"NEXT {name} reached, but its FOR (line {head_stmt.span.line}) "
+                                "is not running (a jump into the loop?)")
+            x = v[i] + 1
+            if x > fors[-1][1]:
+                fors.pop()
+                v[i] = wrap16(x)
+                return nxt
+            v[i] = x
+            return body
+
+        return next_
+
+    def _command(self, stmt: Command, nxt: int) -> Instruction:
+        st = self.st
+        name = stmt.name
+        fns = [self.ex.wrapped(a) for a in stmt.args]
+        marker = -(nxt + 2)
+        if name in _SLOW_BUILDERS:
+            build = _SLOW_BUILDERS[name]
+            consts = [self.ex.const(a) for a in stmt.args]
+            fixed: rc.Command | None = None
+            if all(c is not None for c in consts):
+                try:
+                    fixed = build([c for c in consts if c is not None])
+                except OutOfRange:
+                    fixed = None  # reported when the statement runs
+
+            def slow() -> int:
+                if not st.logged_on:
+                    raise Fault(f"{name} needs a robot: no robot is logged on (LOGON n first)")
+                cmd = fixed if fixed is not None else _make(name, build, [f() for f in fns])
+                st.out = (st.logged_on[-1], cmd)
+                return marker
+
+            return slow
+        build = _FAST_BUILDERS[name]
+        robot_fn = fns[0]
+        rest = fns[1:]
+
+        def fast() -> int:
+            robot = robot_fn()
+            if robot < 1:
+                raise Fault(f"{name} {robot}: robot numbers are 1..{INT16_MAX}")
+            cmd = _make(name, build, [f() for f in rest])
+            if name == "LOGON":
+                if robot in st.logged_on:
+                    st.logged_on.remove(robot)
+                st.logged_on.append(robot)
+            elif name == "LOGOFF" and robot in st.logged_on:
+                st.logged_on.remove(robot)
+            st.out = (robot, cmd)
+            return marker
+
+        return fast
+
+
+def compile_program(program: Program, state: MachineState, gosub_depth: int) -> list[Instruction]:
+    """One instruction per statement, then a final HALT (running off the end ends)."""
+    comp = _Compiler(program, state, gosub_depth)
+    code = [comp.statement(i, s) for i, s in enumerate(program.statements)]
+    code.append(lambda: HALT)
+    return code
+
+
+__all__ = ["HALT", "INT16_MIN", "Fault", "Instruction", "compile_program"]

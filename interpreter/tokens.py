@@ -1,0 +1,140 @@
+"""The tokenizer: program text -> tokens with 1-based line and column.
+
+One statement per line, so the tokenizer ends every line with a NEWLINE token. ``'`` and the
+word ``REM`` start a comment that runs to the end of the line. A character the language does
+not know becomes one diagnostic and an ERROR token; the parser then skips the rest of that line
+(its label, if any, still counts). Lines longer than :data:`MAX_LINE_CHARS` are refused whole.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from enum import Enum
+
+from interpreter.diagnostics import Diagnostic
+
+MAX_LINE_CHARS = 10_000
+"""Longest line accepted; a longer one is one diagnostic (robot programs have short lines)."""
+MAX_SOURCE_CHARS = 2_000_000
+"""Largest program accepted, in characters."""
+MAX_NUMBER_DIGITS = 6
+"""A numeral with more digits is out of range whatever it says (and is never converted)."""
+
+
+class Kind(Enum):
+    """What a token is."""
+
+    NUM = "number"
+    WORD = "word"
+    OP = "operator"
+    NEWLINE = "end of line"
+    ERROR = "error"
+    EOF = "end of file"
+
+
+@dataclass(frozen=True, slots=True)
+class Token:
+    """One token. ``text`` is upper-cased for words; ``value`` is a numeral's value (None if it
+    has more than MAX_NUMBER_DIGITS digits). ``space_before``/``space_after`` say whether white
+    space touches the token (the parameter lists of commands need it: ``STOP 0 0 -90``)."""
+
+    kind: Kind
+    text: str
+    line: int
+    col: int
+    value: int | None = None
+    space_before: bool = False
+    space_after: bool = False
+
+
+_TOKEN = re.compile(
+    r"(?P<ws>[ \t\f\v\r]+)"
+    r"|(?P<num>[0-9]+)"
+    r"|(?P<word>[A-Za-z][A-Za-z0-9_]*)"
+    r"|(?P<op><>|<=|>=|[-+*/%^()=<>,])"
+    r"|(?P<comment>')",
+    re.ASCII,
+)
+
+
+def describe_char(ch: str) -> str:
+    """A character as a message shows it: ``'$'`` or ``U+0007``."""
+    if ch.isprintable() and not ch.isspace():
+        return f"'{ch}'"
+    return f"U+{ord(ch):04X}"
+
+
+def tokenize(source: str, filename: str) -> tuple[list[Token], list[Diagnostic]]:
+    """Tokens of ``source`` (ending with EOF) and the diagnostics of characters not understood.
+
+    Lines are split at ``\\n`` only (a trailing ``\\r`` is white space), so line numbers match
+    what an editor shows.
+    """
+    tokens: list[Token] = []
+    diagnostics: list[Diagnostic] = []
+    if len(source) > MAX_SOURCE_CHARS:
+        diagnostics.append(
+            Diagnostic(filename, 1, 1, f"program is too large ({len(source)} characters; "
+                                       f"the limit is {MAX_SOURCE_CHARS})")
+        )
+        tokens.append(Token(Kind.EOF, "", 1, 1))
+        return tokens, diagnostics
+    lines = source.split("\n")
+    for line_no, text in enumerate(lines, start=1):
+        if len(text) > MAX_LINE_CHARS:
+            diagnostics.append(
+                Diagnostic(filename, line_no, 1, f"line is too long ({len(text)} characters; "
+                                                 f"the limit is {MAX_LINE_CHARS})")
+            )
+            tokens.append(Token(Kind.ERROR, "", line_no, 1))
+        else:
+            _tokenize_line(text, line_no, filename, tokens, diagnostics)
+        tokens.append(Token(Kind.NEWLINE, "", line_no, len(text) + 1))
+    tokens.append(Token(Kind.EOF, "", len(lines), 1))
+    return tokens, diagnostics
+
+
+def _tokenize_line(
+    text: str, line_no: int, filename: str, out: list[Token], diagnostics: list[Diagnostic]
+) -> None:
+    pos = 0
+    end = len(text)
+    start_index = len(out)
+    space = True
+    while pos < end:
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            ch = text[pos]
+            diagnostics.append(
+                Diagnostic(filename, line_no, pos + 1, f"unexpected character {describe_char(ch)}")
+            )
+            out.append(Token(Kind.ERROR, ch, line_no, pos + 1, space_before=space))
+            break
+        kind = m.lastgroup
+        lexeme = m.group()
+        col = pos + 1
+        pos = m.end()
+        if kind == "ws":
+            space = True
+            continue
+        if kind == "comment":
+            break
+        if kind == "num":
+            value = int(lexeme) if len(lexeme) <= MAX_NUMBER_DIGITS else None
+            out.append(Token(Kind.NUM, lexeme, line_no, col, value, space_before=space))
+        elif kind == "word":
+            upper = lexeme.upper()
+            if upper == "REM":
+                break
+            out.append(Token(Kind.WORD, upper, line_no, col, space_before=space))
+        else:
+            out.append(Token(Kind.OP, lexeme, line_no, col, space_before=space))
+        space = False
+    # Mark which tokens have white space (or the line end) right after them.
+    for i in range(start_index, len(out)):
+        nxt = out[i + 1] if i + 1 < len(out) else None
+        tok = out[i]
+        after = nxt is None or nxt.space_before
+        if after:
+            out[i] = Token(tok.kind, tok.text, tok.line, tok.col, tok.value, tok.space_before, True)
