@@ -1,0 +1,261 @@
+"""The forward ultrasonic range sensor of paper 2.2.2, as pure vectorised geometry.
+
+The robot fires its sonar every 5 ms and pauses when an obstacle lies in its way. Here the
+workspace is a set of line segments and circles (``Obstacles``, in mm), and ``cast_beam``
+models the beam as a cone of ``n_rays`` rays spread evenly across
+``[heading - half_angle, heading + half_angle]`` (both edges included; one ray means the
+axis only). Each ray reports the nearest point where it meets a segment or enters a circle;
+the beam's range is the nearest of those, like the first echo that returns. Hits farther than
+``max_range_mm`` are not seen.
+
+Nothing in range gives ``range_mm = math.inf`` and an echo point of ``(nan, nan)``: an
+explicit "no echo" that a caller cannot mistake for an object at the range limit. A sensor
+inside a circle (or touching a segment) reads 0.
+
+Range noise is the caller's: ``noisy_range(range_mm, sigma_mm, rng)`` adds Gaussian noise
+from a ``numpy.random.Generator`` that is passed in (inf stays inf; the result is never
+negative).
+
+This module imports nothing from the other packages.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+__all__ = [
+    "Obstacles",
+    "cast_beam",
+    "noisy_range",
+    "polygon_segments",
+    "rectangle_segments",
+]
+
+_SLACK_MM = 1e-6  # segments are hit up to this far beyond their ends
+
+
+def _as_array(values: object, width: int, name: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.size == 0:
+        return np.zeros((0, width), dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f"{name} must have shape (n, {width}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must hold finite numbers")
+    arr = np.ascontiguousarray(arr)
+    arr.setflags(write=False)
+    return arr
+
+
+def polygon_segments(points_mm: Sequence[Sequence[float]], closed: bool = True) -> np.ndarray:
+    """The edges of a polyline or polygon.
+
+    ``points_mm``: (K, 2) vertices in mm. Returns (K, 4) segments ``x0 y0 x1 y1`` for a closed
+    polygon (the last vertex joins the first), (K - 1, 4) for an open polyline.
+    """
+    pts = np.asarray(points_mm, dtype=np.float64).reshape(-1, 2)
+    if len(pts) < 2:
+        return np.zeros((0, 4))
+    ends = np.roll(pts, -1, axis=0) if closed else pts[1:]
+    starts = pts if closed else pts[:-1]
+    if closed and len(pts) == 2:
+        starts, ends = pts[:1], pts[1:]
+    return np.hstack([starts, ends])
+
+
+def rectangle_segments(x_mm: float, y_mm: float, width_mm: float, height_mm: float) -> np.ndarray:
+    """The four sides, (4, 4) segments in mm, of the axis-aligned rectangle with one corner at
+    (x_mm, y_mm) and the given signed width and height."""
+    x1, y1 = x_mm + width_mm, y_mm + height_mm
+    return polygon_segments([(x_mm, y_mm), (x1, y_mm), (x1, y1), (x_mm, y1)], closed=True)
+
+
+@dataclass(frozen=True)
+class Obstacles:
+    """What the sonar can see, in mm.
+
+    ``segments``: (N, 4) float64, rows ``x0 y0 x1 y1``. ``circles``: (M, 3) float64, rows
+    ``cx cy r`` with r >= 0. Polygons and rectangles are given as their edge segments (see
+    ``from_shapes``). The arrays are read-only; the matrices ``cast_beam`` needs are computed
+    once, here.
+    """
+
+    segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    circles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    # Derived, for speed (see cast_beam): the (3, 2N + M) matrix
+    # [[ey | ay | -cx], [-ex | -ax | -cy], [a x e | 0 | |c|^2 - r^2]].
+    _mat: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        seg = _as_array(self.segments, 4, "segments")
+        cir = _as_array(self.circles, 3, "circles")
+        if np.any(cir[:, 2] < 0):
+            raise ValueError("circle radii must be >= 0")
+        # Each segment is lengthened by _SLACK_MM at both ends (in the derived matrix only),
+        # so that a ray through a shared corner of two walls cannot slip between them by
+        # round-off.
+        ex, ey = seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1]
+        length = np.hypot(ex, ey)
+        grow = np.divide(_SLACK_MM, length, out=np.zeros_like(length), where=length > 0)
+        ax, ay = seg[:, 0] - grow * ex, seg[:, 1] - grow * ey
+        ex, ey = ex * (1.0 + 2.0 * grow), ey * (1.0 + 2.0 * grow)
+        cx, cy, r = cir[:, 0], cir[:, 1], cir[:, 2]
+        mat = np.vstack(
+            [
+                np.concatenate([ey, ay, -cx]),
+                np.concatenate([-ex, -ax, -cy]),
+                np.concatenate([ax * ey - ay * ex, np.zeros(len(seg)), cx * cx + cy * cy - r * r]),
+            ]
+        )
+        mat.setflags(write=False)
+        put = object.__setattr__
+        put(self, "segments", seg)
+        put(self, "circles", cir)
+        put(self, "_mat", mat)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Obstacles):
+            return NotImplemented
+        return np.array_equal(self.segments, other.segments) and np.array_equal(
+            self.circles, other.circles
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    @classmethod
+    def empty(cls) -> Obstacles:
+        """No obstacles: every beam reads inf."""
+        return cls()
+
+    @classmethod
+    def from_shapes(
+        cls,
+        segments: Iterable[Sequence[float]] = (),
+        circles: Iterable[Sequence[float]] = (),
+        polylines: Iterable[Sequence[Sequence[float]]] = (),
+        polygons: Iterable[Sequence[Sequence[float]]] = (),
+        rectangles: Iterable[Sequence[float]] = (),
+    ) -> Obstacles:
+        """Build from shapes in mm: segments ``(x0, y0, x1, y1)``, circles ``(cx, cy, r)``,
+        polylines and polygons as vertex lists ``[(x, y), ...]``, rectangles
+        ``(x, y, width, height)`` (axis-aligned, corner at x, y)."""
+        parts = [np.asarray(list(segments), dtype=np.float64).reshape(-1, 4)]
+        parts += [polygon_segments(p, closed=False) for p in polylines]
+        parts += [polygon_segments(p, closed=True) for p in polygons]
+        parts += [rectangle_segments(*r) for r in rectangles]
+        cir = np.asarray(list(circles), dtype=np.float64).reshape(-1, 3)
+        return cls(segments=np.vstack(parts), circles=cir)
+
+    @property
+    def is_empty(self) -> bool:
+        """True when there is nothing to see."""
+        return len(self.segments) == 0 and len(self.circles) == 0
+
+
+@lru_cache(maxsize=64)
+def _ray_table(half_angle_rad: float, n_rays: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ray offsets (R,) from the axis, and the (R + 2, 4) matrix ``T`` that ``cast_beam``
+    multiplies by its pose matrix: rows ``(cos o, sin o, 0, 0)`` per ray, then ``(0, 0, 1, 0)``
+    and ``(0, 0, 0, 1)``."""
+    off = np.zeros(1) if n_rays == 1 else np.linspace(-half_angle_rad, half_angle_rad, n_rays)
+    table = np.zeros((n_rays + 2, 4))
+    table[:n_rays, 0] = np.cos(off)
+    table[:n_rays, 1] = np.sin(off)
+    table[n_rays, 2] = 1.0
+    table[n_rays + 1, 3] = 1.0
+    off.setflags(write=False)
+    table.setflags(write=False)
+    return off, table
+
+
+def cast_beam(
+    obstacles: Obstacles,
+    x_mm: float,
+    y_mm: float,
+    heading_rad: float,
+    half_angle_rad: float,
+    max_range_mm: float,
+    n_rays: int,
+) -> tuple[float, float, float]:
+    """Cast the sonar cone from the sensor pose and return ``(range_mm, echo_x_mm, echo_y_mm)``.
+
+    The cone has ``n_rays`` rays (>= 1) evenly spaced over ``heading_rad +- half_angle_rad``
+    (edges included; one ray is the axis alone). ``range_mm`` is the distance from the sensor
+    to the nearest hit of any ray, at most ``max_range_mm``; the echo point is that hit.
+    Nothing within range: ``(inf, nan, nan)``. A sensor inside a circle reads 0 (echo at the
+    sensor). A ray that runs exactly along a segment does not see that segment (the walls
+    at its ends still do).
+
+    Cost: two small matrix products and about twenty array operations on (R, N + M) arrays,
+    whatever the pose; no Python loop over obstacles or rays.
+    """
+    if n_rays < 1:
+        raise ValueError("n_rays must be >= 1")
+    mat = obstacles._mat
+    n_seg = len(obstacles.segments)
+    n_all = mat.shape[1] - n_seg
+    if n_all == 0:
+        return math.inf, math.nan, math.nan
+    off, table = _ray_table(float(half_angle_rad), int(n_rays))
+    r = len(off)
+    x, y = float(x_mm), float(y_mm)
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    # v = table @ pose: rows 0..R-1 are (dx, dy, 0, d x p, d . p) of each ray, row R is
+    # (-x, -y, 1, ...) and row R + 1 is (2x, 2y, 1, ...).
+    pose = np.array(
+        (
+            (c, s, 0.0, c * y - s * x, c * x + s * y),
+            (-s, c, 0.0, -s * y - c * x, -s * x + c * y),
+            (-x, -y, 1.0, 0.0, 0.0),
+            (2.0 * x, 2.0 * y, 1.0, 0.0, 0.0),
+        )
+    )
+    v = table @ pose
+    # prod rows 0..R-1: d x e | d x a | -d . c ; row R: w x e (w = a - p) in the segment
+    # block; row R + 1: |p - c|^2 - r^2 - |p|^2 in the circle block.
+    prod = v[:, :3] @ mat
+    t_all = np.empty((r, n_all))
+    if n_seg:
+        # Ray p + t d meets segment a + u e at t = (w x e)/(d x e), u = (w x d)/(d x e),
+        # where w x d = d x p - d x a. 0 <= u <= 1 iff num (num - den) <= 0. A zero
+        # denominator becomes nan (x / nan warns of nothing) and fails that test.
+        den = prod[:r, :n_seg]
+        den[den == 0.0] = np.nan
+        num = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
+        t_seg = t_all[:, :n_seg]
+        np.divide(prod[r, :n_seg], den, out=t_seg)
+        num *= num - den
+        t_seg[~(num <= 0.0)] = np.inf
+    if n_all > n_seg:
+        # b = d . (p - c), c0 = |p - c|^2 - r^2, entry at t = -b - sqrt(b^2 - c0); a miss
+        # (b^2 < c0) takes sqrt(inf) and so t = -inf.
+        c0 = prod[r + 1, 2 * n_seg :] + (x * x + y * y)
+        if c0.min() <= 0.0:
+            return 0.0, x, y
+        b = prod[:r, 2 * n_seg :] + v[:r, 4:5]
+        disc = b * b
+        disc -= c0
+        disc[disc < 0.0] = np.inf
+        np.sqrt(disc, out=disc)
+        disc += b
+        np.negative(disc, out=t_all[:, n_seg:])
+    t_all[t_all < 0.0] = np.inf  # behind the sensor
+    k = int(t_all.argmin())
+    t_best = float(t_all.flat[k])
+    if not t_best <= max_range_mm:
+        return math.inf, math.nan, math.nan
+    a = heading_rad + float(off[k // n_all])
+    return t_best, x + t_best * math.cos(a), y + t_best * math.sin(a)
+
+
+def noisy_range(range_mm: float, sigma_mm: float, rng: np.random.Generator) -> float:
+    """``range_mm`` plus Gaussian noise of standard deviation ``sigma_mm`` drawn from ``rng``,
+    clipped at 0. An inf range (no echo) stays inf and draws nothing."""
+    if not math.isfinite(range_mm) or sigma_mm <= 0.0:
+        return range_mm
+    return max(0.0, range_mm + float(rng.normal(0.0, sigma_mm)))
