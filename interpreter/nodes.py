@@ -84,18 +84,20 @@ class Assign:
 
 @dataclass(frozen=True, slots=True)
 class Goto:
-    """``GOTO label``."""
+    """``GOTO label``; ``label_span`` is where the label number stands."""
 
     span: Span
     label: int
+    label_span: Span
 
 
 @dataclass(frozen=True, slots=True)
 class Gosub:
-    """``GOSUB label``."""
+    """``GOSUB label``; ``label_span`` is where the label number stands."""
 
     span: Span
     label: int
+    label_span: Span
 
 
 @dataclass(frozen=True, slots=True)

@@ -210,7 +210,10 @@ class _Parser:
                                                   f"found {_show(label_tok)}")
             self.advance()
             label = self.label_value(label_tok)
-            return Goto(span, label) if word == "GOTO" else Gosub(span, label)
+            label_span = Span(label_tok.line, label_tok.col)
+            if word == "GOTO":
+                return Goto(span, label, label_span)
+            return Gosub(span, label, label_span)
         if word == "RETURN":
             self.advance()
             return Return(span)
@@ -259,7 +262,8 @@ class _Parser:
         target = self.peek()
         if target.kind is Kind.NUM:  # IF ... THEN 100 means THEN GOTO 100
             self.advance()
-            then: Simple = Goto(Span(target.line, target.col), self.label_value(target))
+            where = Span(target.line, target.col)
+            then: Simple = Goto(where, self.label_value(target), where)
         elif self.at_end():
             raise self.check_error(target, "expected a statement after THEN, found "
                                            f"{_show(target)}")
@@ -372,39 +376,65 @@ def _clip(text: str) -> str:
 
 
 def parse_program(source: str, filename: str) -> tuple[Program | None, list[Diagnostic]]:
-    """Parse and check ``source``: (program, []) when clean, else (None, diagnostics)."""
-    tokens, diagnostics = tokenize(source, filename)
+    """Parse and check ``source``: (program, []) when clean, else (None, diagnostics).
+
+    At most one diagnostic per line comes from tokenizing and parsing (the first); the
+    whole-program checks (labels, jumps, FOR/NEXT pairing) add theirs.
+    """
+    tokens, token_diags = tokenize(source, filename)
+    line_diags: dict[int, Diagnostic] = {}
+    for diag in token_diags:
+        line_diags.setdefault(diag.line, diag)
+    program_diags: list[Diagnostic] = []
     parser = _Parser(tokens, filename)
     statements: list[Statement] = []
+    loop_items: list[tuple[int, For | Next | None, str]] = []
     label_defs: dict[int, tuple[int, Token]] = {}  # label -> (statement index, token)
+
+    def define(label_tok: Token) -> None:
+        label = label_tok.value
+        if label is None or label > INT16_MAX:
+            return
+        if label in label_defs:
+            prev = label_defs[label][1]
+            program_diags.append(Diagnostic(filename, label_tok.line, label_tok.col,
+                                            f"label {label} is already defined at line "
+                                            f"{prev.line}"))
+        else:
+            label_defs[label] = (len(statements), label_tok)
+
     while parser.peek().kind is not Kind.EOF:
+        first = parser.pos
         try:
-            label_tok, label, stmt = parser.line()
+            label_tok, _, stmt = parser.line()
         except _LineError as exc:
-            if exc.diagnostic.message:
-                diagnostics.append(exc.diagnostic)
-            # A bad line keeps its label (so jumps to it are not reported as missing).
-            first = _first_token_of_line(parser)
-            if first is not None and first.kind is Kind.NUM and first.value is not None:
-                label_defs.setdefault(first.value, (len(statements), first))
+            diag = exc.diagnostic
+            if diag.message:
+                line_diags[diag.line] = diag  # the parser stopped before any bad character
+            # A bad line keeps its label (so jumps to it are not reported as missing) and
+            # its place in the FOR/NEXT pairing (so one bad FOR is not also "NEXT without FOR").
+            head = tokens[first]
+            if head.kind is Kind.NUM:
+                define(head)
+                head = tokens[first + 1]
+            if head.kind is Kind.WORD and head.text in ("FOR", "NEXT"):
+                loop_items.append((-1, None, head.text))
             parser.skip_line()
             parser.advance()
             continue
-        if label is not None and label_tok is not None:
-            if label in label_defs:
-                prev = label_defs[label][1]
-                diagnostics.append(Diagnostic(filename, label_tok.line, label_tok.col,
-                                              f"label {label} is already defined at line "
-                                              f"{prev.line}"))
-            else:
-                label_defs[label] = (len(statements), label_tok)
+        if label_tok is not None:
+            define(label_tok)
         if stmt is not None:
+            if isinstance(stmt, For):
+                loop_items.append((len(statements), stmt, "FOR"))
+            elif isinstance(stmt, Next):
+                loop_items.append((len(statements), stmt, "NEXT"))
             statements.append(stmt)
         parser.advance()  # the NEWLINE
-    diagnostics.extend(_check_jumps(statements, label_defs, filename))
-    loops, loop_diags = _pair_loops(statements, filename)
-    diagnostics.extend(loop_diags)
-    diagnostics.sort(key=lambda d: (d.line, d.col))
+    program_diags.extend(_check_jumps(statements, label_defs, filename))
+    loops, loop_diags = _pair_loops(loop_items, filename)
+    program_diags.extend(loop_diags)
+    diagnostics = sorted([*line_diags.values(), *program_diags], key=lambda d: (d.line, d.col))
     if len(diagnostics) > MAX_DIAGNOSTICS:
         extra = len(diagnostics) - MAX_DIAGNOSTICS
         last = diagnostics[MAX_DIAGNOSTICS - 1]
@@ -415,16 +445,6 @@ def parse_program(source: str, filename: str) -> tuple[Program | None, list[Diag
         return None, diagnostics
     labels = {label: index for label, (index, _) in label_defs.items()}
     return Program(filename, source, tuple(statements), labels, loops), []
-
-
-def _first_token_of_line(parser: _Parser) -> Token | None:
-    """The first token of the line the parser stands in."""
-    i = min(parser.pos, len(parser.toks) - 1)
-    line = parser.toks[i].line
-    while i > 0 and parser.toks[i - 1].line == line and parser.toks[i - 1].kind is not Kind.NEWLINE:
-        i -= 1
-    tok = parser.toks[i]
-    return tok if tok.line == line else None
 
 
 def _jumps(stmt: Statement) -> list[Goto | Gosub]:
@@ -443,36 +463,41 @@ def _check_jumps(
         for jump in _jumps(stmt):
             if jump.label not in label_defs:
                 word = "GOTO" if isinstance(jump, Goto) else "GOSUB"
-                out.append(Diagnostic(filename, jump.span.line, jump.span.col,
+                out.append(Diagnostic(filename, jump.label_span.line, jump.label_span.col,
                                       f"{word} {jump.label}: no line has label {jump.label}"))
     return out
 
 
 def _pair_loops(
-    statements: list[Statement], filename: str
+    items: list[tuple[int, For | Next | None, str]], filename: str
 ) -> tuple[dict[int, int], list[Diagnostic]]:
-    """Pair each FOR with the NEXT that closes it (loops nest lexically)."""
+    """Pair each FOR with the NEXT that closes it (loops nest lexically).
+
+    ``items``: (statement index, node, "FOR"/"NEXT") in source order; a node of None is a
+    line that failed to parse (already reported) and only keeps the nesting in step.
+    """
     loops: dict[int, int] = {}
     out: list[Diagnostic] = []
-    open_fors: list[int] = []
-    for index, stmt in enumerate(statements):
-        if isinstance(stmt, For):
-            open_fors.append(index)
-        elif isinstance(stmt, Next):
-            if not open_fors:
-                out.append(Diagnostic(filename, stmt.span.line, stmt.span.col,
+    open_fors: list[tuple[int, For | None]] = []
+    for index, node, kind in items:
+        if kind == "FOR":
+            open_fors.append((index, node if isinstance(node, For) else None))
+            continue
+        if not open_fors:
+            if node is not None:
+                out.append(Diagnostic(filename, node.span.line, node.span.col,
                                       "NEXT without FOR"))
-                continue
-            head = statements[open_fors[-1]]
-            assert isinstance(head, For)
-            if stmt.var is not None and stmt.var.index != head.var.index:
-                out.append(Diagnostic(filename, stmt.var.span.line, stmt.var.span.col,
-                                      f"NEXT {stmt.var.name} does not match the innermost "
-                                      f"FOR {head.var.name} (line {head.span.line})"))
-            loops[open_fors.pop()] = index
-    for index in open_fors:
-        head = statements[index]
-        assert isinstance(head, For)
-        out.append(Diagnostic(filename, head.span.line, head.span.col,
-                              f"FOR {head.var.name} without NEXT"))
+            continue
+        head_index, head = open_fors.pop()
+        if head is None or not isinstance(node, Next):
+            continue
+        if node.var is not None and node.var.index != head.var.index:
+            out.append(Diagnostic(filename, node.var.span.line, node.var.span.col,
+                                  f"NEXT {node.var.name} does not match the innermost "
+                                  f"FOR {head.var.name} (line {head.span.line})"))
+        loops[head_index] = index
+    for _, head in open_fors:
+        if head is not None:
+            out.append(Diagnostic(filename, head.span.line, head.span.col,
+                                  f"FOR {head.var.name} without NEXT"))
     return loops, out

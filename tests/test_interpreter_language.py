@@ -6,7 +6,11 @@ import math
 from pathlib import Path
 
 import pytest
-from test_interpreter_helpers import commands, final
+
+try:  # tests/ may or may not be a package
+    from tests.test_interpreter_helpers import commands, final
+except ImportError:
+    from test_interpreter_helpers import commands, final
 
 from interpreter import Evaluator, ProgramRuntimeError, parse
 from robot import commands as rc
