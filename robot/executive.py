@@ -1,0 +1,466 @@
+"""The robot's own program: command buffer, modes, path tracking, speed ramp and odometry.
+
+Once per control period the executive takes the latest sonar range, advances its motion
+(the active path segment, SPIN, manual move, or braking), computes wheel speed commands with
+the temporary-target controller, ramps them within the acceleration limit, turns them into
+whole step pulses, and dead-reckons its pose from those pulses (eqs 3-1..3-7). It knows
+nothing of the true robot: the plant (``robot.plant``) moves by the pulses it returns.
+
+Paths (DESIGN.md): every GO, GOREL and STOP defines a path frame; the robot tracks its X
+axis. At a GO's exit point the robot switches to the next path frame without stopping when a
+next path is queued, re-expressing its pose in the new frame (eq 3-14); with no next path it
+decelerates to rest at the exit point. STOP comes to rest at its frame's origin. Deceleration
+is planned over the queued chain of paths, so short segments are handled.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from robot import commands as c
+from robot.commands import Command
+from robot.controller import track_curvature
+from robot.errors import CommandRefused, OutOfRange, WrongMode
+from robot.fifo import CommandFifo
+from robot.frames import Pose, compose, to_frame, wrap_angle
+from robot.kinematics import odometry_step, wheel_speeds_for_curvature
+from robot.profile import RobotProfile
+from robot.ramp import approach_speed, braking_distance, braking_speed, ramp_toward
+from robot.status import Status, status_word
+
+REST_TOLERANCE_MM = 0.5
+"""A rest point counts as reached when the estimate is this close to it (half a pulse)."""
+
+LOOKAHEAD_MM = 5000.0
+"""How far along queued paths the deceleration plan looks for the next rest point."""
+
+_LOGON, _MANUAL, _IDLE, _HOLD, _ERROR, _OBSTACLE = (
+    int(Status.LOGON), int(Status.MANUAL), int(Status.IDLE), int(Status.HOLD),
+    int(Status.ERROR), int(Status.OBSTACLE),
+)
+
+# Manual moves: (left, right) wheel speed factors of the manual speed, per Table 1 digit.
+_MANUAL_WHEELS = {
+    1: (1.0, 1.0), 2: (-1.0, -1.0), 3: (-0.5, 0.5), 4: (0.5, -0.5),
+    5: (0.5, 1.0), 6: (1.0, 0.5), 7: (-0.5, -1.0), 8: (-1.0, -0.5),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class PoseReport:
+    """The answer to GET (path frame) or GGET (reference frame): pose and status word."""
+
+    x_mm: float
+    y_mm: float
+    theta_rad: float
+    status_word: int
+
+
+class _Segment:
+    """The active path: frame pose in the reference frame, where it ends, and its command."""
+
+    __slots__ = ("cos", "end_x_mm", "frame", "is_stop", "rest_ahead", "seq", "sin", "tail_mm")
+
+    def __init__(self, frame: Pose, end_x_mm: float, is_stop: bool, seq: int) -> None:
+        self.frame = frame
+        self.cos = math.cos(frame[2])
+        self.sin = math.sin(frame[2])
+        self.end_x_mm = end_x_mm
+        self.is_stop = is_stop
+        self.seq = seq
+        self.tail_mm: float | None = None  # length of queued paths after this; None: unknown
+        self.rest_ahead = True  # the robot must rest at this path's end (no queued next path)
+
+
+class _Spin:
+    __slots__ = ("seq", "target_rad")
+
+    def __init__(self, target_rad: float, seq: int) -> None:
+        self.target_rad = target_rad
+        self.seq = seq
+
+
+class _Brake:
+    """After CANCEL: the wheels ramp down to rest, then the robot is IDLE."""
+
+    __slots__ = ()
+    seq = 0
+
+
+Motion = _Segment | _Spin | _Brake | None
+
+
+class Executive:
+    """One robot's controller. Drive it with :meth:`submit` and :meth:`tick`.
+
+    State lives here and only here: the FIFO, the modes, the active motion, the ramped wheel
+    commands, the pulse remainders, and the dead-reckoned pose (reference frame).
+    """
+
+    def __init__(self, profile: RobotProfile) -> None:
+        self.profile = profile
+        g, m = profile.geometry, profile.motion
+        self._period_s = profile.timing.control_period_s
+        self._wheelbase_mm = g.wheelbase_mm
+        self._h_left = g.mm_per_pulse_left
+        self._h_right = g.mm_per_pulse_right
+        self._gains = profile.controller
+        self._wheel_step = m.wheel_accel_mm_s2 * self._period_s
+        self._decel = m.path_decel_mm_s2
+        self._speed_step = m.path_decel_mm_s2 * self._period_s
+        self._max_curvature = 2.0 / g.wheelbase_mm
+        self._quantize = profile.errors.pulse_quantization
+        sonar = profile.sonar
+        self._stop_margin_mm = sonar.stop_margin_mm
+        self._resume_mm = sonar.stop_margin_mm + sonar.resume_hysteresis_mm
+        self._emergency_decel = m.wheel_accel_mm_s2
+
+        self.fifo = CommandFifo(m.fifo_capacity)
+        self.logged_on = False
+        self.manual = False
+        self.hold = False
+        self.obstacle = False
+        self.error_message: str | None = None
+        self.cruise_mm_s = m.speed_default_mm_s
+
+        self.x_mm = 0.0
+        self.y_mm = 0.0
+        self.theta_rad = 0.0
+        self.frame: Pose = (0.0, 0.0, 0.0)
+        self.motion: Motion = None
+        self.speed_mm_s = 0.0  # planned centre speed
+        self.cmd_left_mm_s = 0.0  # ramped wheel speed commands
+        self.cmd_right_mm_s = 0.0
+        self._rem_left = 0.0  # pulse remainders
+        self._rem_right = 0.0
+        self._manual_wheels = (0.0, 0.0)
+        self._manual_left_s = 0.0
+        self.target: tuple[float, float] | None = None  # temporary target, reference frame
+        self.path_pose: Pose = (0.0, 0.0, 0.0)  # at the end of the last tick, theta wrapped
+        self.time_s = 0.0
+
+    # ------------------------------------------------------------------ commands
+
+    def submit(self, command: Command) -> PoseReport | None:
+        """Accept a command: slow ones go to the FIFO, fast ones act at once.
+
+        GET and GGET return a :class:`PoseReport`; everything else returns None. Raises
+        :class:`robot.errors.CommandRefused` (FIFO full, wrong mode, out of range) when the
+        command is refused; then nothing was done.
+        """
+        if isinstance(command, c.Logon):
+            self.logged_on = True
+            return None
+        if not self.logged_on:
+            raise WrongMode(f"{command.mnemonic} refused: the robot is not logged on (LOGON first)")
+        if command.slow:
+            self.fifo.push(command)
+            self._plan_dirty()
+            return None
+        return self._fast(command)
+
+    def _fast(self, command: Command) -> PoseReport | None:
+        match command:
+            case c.Get():
+                x, y, t = self.path_pose_now()
+                return PoseReport(x, y, wrap_angle(t), self.status_word)
+            case c.GGet():
+                return PoseReport(self.x_mm, self.y_mm, wrap_angle(self.theta_rad),
+                                  self.status_word)
+            case c.Logoff():
+                self.logged_on = False
+            case c.Manual():
+                self.manual = True
+            case c.Auto():
+                self.manual = False
+                self._manual_left_s = 0.0
+            case c.Hold():
+                self.hold = True
+            case c.Start():
+                self.hold = False
+            case c.Cancel():
+                self.fifo.clear()
+                self.hold = False
+                self.motion = _Brake() if self._moving() else None
+            case c.SetPose(x_mm=x, y_mm=y, theta_rad=t):
+                self.x_mm, self.y_mm, self.theta_rad = compose(self.frame, (x, y, t))
+            case c.GSetPose(x_mm=x, y_mm=y, theta_rad=t):
+                self.x_mm, self.y_mm, self.theta_rad = x, y, t
+            case c.ManualMove(direction=d):
+                if not self.manual:
+                    raise WrongMode(f"manual move {d} refused: the robot is in AUTO (MANUAL first)")
+                self._manual_wheels = _MANUAL_WHEELS[d]
+                self._manual_left_s = self.profile.motion.manual_hold_s
+            case _:
+                raise OutOfRange(f"unknown command {command!r}")
+        return None
+
+    def fail(self, message: str) -> None:
+        """Enter ERROR with ``message``; motion brakes to rest and the FIFO is kept."""
+        self.error_message = message
+        if self._moving():
+            self.motion = _Brake()
+
+    def clear_error(self) -> None:
+        """Leave ERROR (the master acknowledged it)."""
+        self.error_message = None
+
+    # ------------------------------------------------------------------ status
+
+    @property
+    def flags(self) -> Status:
+        """The status flags now."""
+        return Status(self._flag_bits())
+
+    def _flag_bits(self) -> int:
+        bits = 0
+        if self.logged_on:
+            bits |= _LOGON
+        if self.manual:
+            bits |= _MANUAL
+        if self.motion is None and not len(self.fifo) and not self._moving():
+            bits |= _IDLE
+        if self.hold:
+            bits |= _HOLD
+        if self.error_message is not None:
+            bits |= _ERROR
+        if self.obstacle:
+            bits |= _OBSTACLE
+        return bits
+
+    @property
+    def status_word(self) -> int:
+        """Flags and the accepted-command count, as the wire carries them."""
+        return status_word(self._flag_bits(), self.fifo.accepted)
+
+    @property
+    def is_idle(self) -> bool:
+        """True when every command is done and the robot is at rest."""
+        return self.motion is None and not len(self.fifo) and not self._moving()
+
+    @property
+    def active_seq(self) -> int:
+        """Sequence number of the slow command being carried out, 0 when none."""
+        return self.motion.seq if self.motion is not None else 0
+
+    @property
+    def estimated_pose(self) -> Pose:
+        """Dead-reckoned pose in the reference frame (theta not wrapped)."""
+        return (self.x_mm, self.y_mm, self.theta_rad)
+
+    def path_pose_now(self) -> Pose:
+        """Dead-reckoned pose in the current path frame."""
+        return to_frame(self.frame, (self.x_mm, self.y_mm, self.theta_rad))
+
+    def _moving(self) -> bool:
+        return self.cmd_left_mm_s != 0.0 or self.cmd_right_mm_s != 0.0
+
+    # ------------------------------------------------------------------ planning
+
+    def _plan_dirty(self) -> None:
+        if isinstance(self.motion, _Segment):
+            self.motion.tail_mm = None
+
+    def _next_path_frame(self, frame: Pose, command: Command) -> tuple[Pose, float, bool] | None:
+        """(frame, end x, is_stop) of a path command following a path in ``frame``."""
+        if isinstance(command, c.Go):
+            return (command.x_mm, command.y_mm, command.theta_rad), command.exit_mm, False
+        if isinstance(command, c.GoRel):
+            rel = (command.x_mm, command.y_mm, command.theta_rad)
+            return compose(frame, rel), command.exit_mm, False
+        if isinstance(command, c.Stop):
+            return (command.x_mm, command.y_mm, command.theta_rad), 0.0, True
+        return None
+
+    def _tail_length(self, seg: _Segment) -> float:
+        """Length (mm) of the queued paths after ``seg`` up to the next rest point; 0 when the
+        robot must rest at the end of ``seg``."""
+        if seg.is_stop:
+            return 0.0
+        total = 0.0
+        frame = seg.frame
+        exit_global = compose(frame, (seg.end_x_mm, 0.0, 0.0))
+        for _, command in self.fifo:
+            if isinstance(command, c.Velocity):
+                continue
+            nxt = self._next_path_frame(frame, command)
+            if nxt is None:
+                return total
+            frame, end_x, is_stop = nxt
+            entry_x = to_frame(frame, exit_global)[0]
+            total += max(0.0, end_x - entry_x)
+            if is_stop or total > LOOKAHEAD_MM:
+                return total
+            exit_global = compose(frame, (end_x, 0.0, 0.0))
+        return total
+
+    def _successor_is_path(self) -> bool:
+        for _, command in self.fifo:
+            if not isinstance(command, c.Velocity):
+                return isinstance(command, c.Go | c.GoRel | c.Stop)
+        return False
+
+    def _start_next(self) -> None:
+        """Start queued commands until one is a motion (or the FIFO is empty)."""
+        while self.motion is None and len(self.fifo):
+            seq, command = self.fifo.pop()
+            if isinstance(command, c.Velocity):
+                self.cruise_mm_s = command.speed_mm_s
+            elif isinstance(command, c.Spin):
+                self.motion = _Spin(self.theta_rad + command.theta_rad, seq)
+            else:
+                nxt = self._next_path_frame(self.frame, command)
+                assert nxt is not None
+                self._enter_segment(nxt, seq)
+
+    def _enter_segment(self, nxt: tuple[Pose, float, bool], seq: int) -> None:
+        frame, end_x, is_stop = nxt
+        self.frame = frame
+        self.motion = _Segment(frame, end_x, is_stop, seq)
+
+    def _switch_at_exit(self, seg: _Segment, x_mm: float) -> _Segment:
+        """At or past the exit point of a GO with a queued next path, take the next path(s)."""
+        while (not seg.is_stop and x_mm >= seg.end_x_mm and self._successor_is_path()):
+            seq, command = self.fifo.pop()
+            while isinstance(command, c.Velocity):
+                self.cruise_mm_s = command.speed_mm_s
+                seq, command = self.fifo.pop()
+            nxt = self._next_path_frame(seg.frame, command)
+            assert nxt is not None
+            self._enter_segment(nxt, seq)
+            seg = self.motion  # type: ignore[assignment]
+            x_mm = to_frame(seg.frame, (self.x_mm, self.y_mm, self.theta_rad))[0]
+        return seg
+
+    # ------------------------------------------------------------------ the tick
+
+    def tick(self, range_mm: float = math.inf) -> tuple[float, float]:
+        """Run one control period with the latest sonar range (mm from the sensor; inf when
+        nothing echoes). Returns the pulses (left, right) to step this period: whole numbers
+        (as floats) unless the profile switches quantization off."""
+        period = self._period_s
+        self.time_s += period
+        if self.motion is None:
+            self._start_next()
+        motion = self.motion
+        paused = self.hold or self.manual or self.error_message is not None
+        want_left = want_right = 0.0
+        self.target = None
+
+        if isinstance(motion, _Segment):
+            want_left, want_right = self._track(motion, paused, range_mm)
+        elif isinstance(motion, _Spin):
+            want_left, want_right = self._spin(motion, paused)
+        elif isinstance(motion, _Brake):
+            if not self._moving():
+                self.motion = None
+        else:
+            self.obstacle = False
+        if self.manual and self._manual_left_s > 0.0:
+            self._manual_left_s -= period
+            speed = self.profile.motion.manual_speed_mm_s
+            want_left = self._manual_wheels[0] * speed
+            want_right = self._manual_wheels[1] * speed
+
+        step = self._wheel_step
+        self.cmd_left_mm_s = left = ramp_toward(self.cmd_left_mm_s, want_left, step)
+        self.cmd_right_mm_s = right = ramp_toward(self.cmd_right_mm_s, want_right, step)
+        pulses_left = self._rem_left + left * period / self._h_left
+        pulses_right = self._rem_right + right * period / self._h_right
+        if self._quantize:
+            whole_left = float(int(pulses_left))
+            whole_right = float(int(pulses_right))
+            self._rem_left = pulses_left - whole_left
+            self._rem_right = pulses_right - whole_right
+            pulses_left, pulses_right = whole_left, whole_right
+        self.x_mm, self.y_mm, self.theta_rad = odometry_step(
+            (self.x_mm, self.y_mm, self.theta_rad), pulses_left, pulses_right,
+            self._h_left, self._h_right, period, self._wheelbase_mm,
+        )
+        px, py, pt = to_frame(self.frame, (self.x_mm, self.y_mm, self.theta_rad))
+        self.path_pose = (px, py, wrap_angle(pt))
+        return pulses_left, pulses_right
+
+    def _track(self, seg: _Segment, paused: bool, range_mm: float) -> tuple[float, float]:
+        x, y, theta = to_frame(seg.frame, (self.x_mm, self.y_mm, self.theta_rad))
+        if not seg.is_stop and x >= seg.end_x_mm:
+            seg = self._switch_at_exit(seg, x)
+            x, y, theta = to_frame(seg.frame, (self.x_mm, self.y_mm, self.theta_rad))
+        theta = wrap_angle(theta)
+        if seg.tail_mm is None:
+            seg.tail_mm = self._tail_length(seg)
+            seg.rest_ahead = seg.is_stop or not self._successor_is_path()
+        remaining = seg.end_x_mm - x
+        rest_ahead = seg.rest_ahead
+        distance = remaining + seg.tail_mm if not rest_ahead else remaining
+        speed = self.speed_mm_s
+        if rest_ahead and remaining <= REST_TOLERANCE_MM:
+            self.speed_mm_s = 0.0
+            if not self._moving():
+                self.motion = None
+            return 0.0, 0.0
+        plan = approach_speed(distance, self.cruise_mm_s, self._decel, self._period_s)
+        self._update_obstacle(range_mm, speed, plan)
+        if paused:
+            speed = max(0.0, speed - self._speed_step)
+        elif self.obstacle:
+            speed = max(0.0, speed - self._emergency_decel * self._period_s)
+        else:
+            speed = min(plan, speed + self._speed_step)
+        self.speed_mm_s = speed
+        if speed == 0.0:
+            return 0.0, 0.0
+        kappa, x_d, y_d = track_curvature(x, y, theta, speed, self._gains)
+        bearing_behind = (x_d - x) * math.cos(theta) + (y_d - y) * math.sin(theta) < 0.0
+        limit = self._max_curvature
+        if bearing_behind:
+            kappa = limit if kappa >= 0.0 else -limit
+        elif kappa > limit:
+            kappa = limit
+        elif kappa < -limit:
+            kappa = -limit
+        f = seg.frame
+        self.target = (f[0] + seg.cos * x_d - seg.sin * y_d, f[1] + seg.sin * x_d + seg.cos * y_d)
+        return wheel_speeds_for_curvature(speed, kappa, self._wheelbase_mm)
+
+    def _update_obstacle(self, range_mm: float, speed: float, plan: float) -> None:
+        """Pause when an echo lies inside the stopping distance plus the margin; resume when
+        the way is clear for the speed the plan wants."""
+        if self.obstacle:
+            needed = self._resume_mm + braking_distance(plan, self._emergency_decel)
+            if range_mm > needed:
+                self.obstacle = False
+        elif speed > 0.0 or plan > 0.0:
+            reach = braking_distance(speed + self._speed_step, self._emergency_decel)
+            if range_mm <= self._stop_margin_mm + reach + speed * self._period_s:
+                self.obstacle = True
+
+    def _spin(self, spin: _Spin, paused: bool) -> tuple[float, float]:
+        remaining_rad = spin.target_rad - self.theta_rad
+        arc_mm = abs(remaining_rad) * 0.5 * self._wheelbase_mm
+        speed = self.speed_mm_s
+        if arc_mm <= REST_TOLERANCE_MM * 0.5:
+            self.speed_mm_s = 0.0
+            if not self._moving():
+                self.motion = None
+            return 0.0, 0.0
+        plan = approach_speed(arc_mm, self.profile.motion.spin_speed_mm_s, self._decel,
+                              self._period_s)
+        speed = max(0.0, speed - self._speed_step) if paused else min(
+            plan, speed + self._speed_step)
+        self.speed_mm_s = speed
+        direction = 1.0 if remaining_rad > 0.0 else -1.0
+        return -direction * speed, direction * speed
+
+
+def braking_distance_mm(profile: RobotProfile, speed_mm_s: float) -> float:
+    """Distance the robot needs to rest from ``speed_mm_s`` under HOLD (planned deceleration),
+    plus one period of travel and the ramp's lag."""
+    decel = profile.motion.path_decel_mm_s2
+    return braking_distance(speed_mm_s, decel) + speed_mm_s * profile.timing.control_period_s
+
+
+__all__ = [
+    "CommandRefused", "Executive", "PoseReport", "braking_distance_mm", "braking_speed",
+]

@@ -1,0 +1,254 @@
+"""Robot profiles: the geometry, timing, limits, gains, sonar and error model of one robot,
+read from a TOML file (``robot/profiles/<name>.toml`` or any path).
+
+Every key is required and checked; a bad value raises :class:`robot.errors.ProfileError`
+naming the file and the key, e.g. ``paper.toml: controller.k1: must be in [0, 1), got 1.2``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from robot.controller import Gains
+from robot.errors import ProfileError
+
+PROFILE_DIR = Path(__file__).with_name("profiles")
+
+
+@dataclass(frozen=True, slots=True)
+class Geometry:
+    """Wheelbase T and mm per pulse H_L, H_R as the robot believes them; body size for drawing."""
+
+    wheelbase_mm: float
+    mm_per_pulse_left: float
+    mm_per_pulse_right: float
+    body_length_mm: float
+    body_width_mm: float
+    sonar_offset_mm: float
+
+
+@dataclass(frozen=True, slots=True)
+class Timing:
+    """Control period tau and sonar period, in seconds."""
+
+    control_period_s: float
+    sonar_period_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """Speed limits, acceleration limits, SPIN and manual speeds, FIFO capacity."""
+
+    speed_min_mm_s: float
+    speed_max_mm_s: float
+    speed_default_mm_s: float
+    wheel_accel_mm_s2: float
+    path_decel_mm_s2: float
+    spin_speed_mm_s: float
+    manual_speed_mm_s: float
+    manual_hold_s: float
+    fifo_capacity: int
+
+
+@dataclass(frozen=True, slots=True)
+class SonarSpec:
+    """The forward ultrasonic sensor: cone, range, noise, and the obstacle stop rule."""
+
+    max_range_mm: float
+    cone_half_angle_deg: float
+    n_rays: int
+    range_noise_mm: float
+    stop_margin_mm: float
+    resume_hysteresis_mm: float
+
+
+@dataclass(frozen=True, slots=True)
+class ErrorModel:
+    """The error sources of paper section 5, each a named parameter of the simulated plant.
+
+    - placement_sigma_mm / placement_sigma_deg: initial placement error (x, y each; heading).
+    - slip_per_accel_s2: wheel slip fraction per mm/s^2 of the wheel's acceleration.
+    - slip_sigma: random slip fraction per period (half-normal: slip only loses travel).
+    - wear_per_run: fraction of mm/pulse lost per run as the rubber rings wear.
+    - diameter_mismatch: the right wheel's true mm/pulse over the left's, minus one.
+    - wheelbase_error_mm: true wheelbase minus the nominal one.
+    - pulse_quantization: whole pulses per period (true: the stepper's nature).
+    """
+
+    placement_sigma_mm: float
+    placement_sigma_deg: float
+    slip_per_accel_s2: float
+    slip_sigma: float
+    wear_per_run: float
+    diameter_mismatch: float
+    wheelbase_error_mm: float
+    pulse_quantization: bool
+
+    SOURCES = (
+        "placement", "slip", "wear", "diameter", "wheelbase", "quantization",
+    )
+
+    def only(self, source: str) -> ErrorModel:
+        """This model with every error source but ``source`` switched off (for ablations)."""
+        if source not in self.SOURCES:
+            raise ProfileError(f"unknown error source {source!r}; one of {', '.join(self.SOURCES)}")
+        off = ErrorModel.none()
+        keep = {
+            "placement": ("placement_sigma_mm", "placement_sigma_deg"),
+            "slip": ("slip_per_accel_s2", "slip_sigma"),
+            "wear": ("wear_per_run",),
+            "diameter": ("diameter_mismatch",),
+            "wheelbase": ("wheelbase_error_mm",),
+            "quantization": (),
+        }[source]
+        return dataclasses.replace(off, **{k: getattr(self, k) for k in keep},
+                                   pulse_quantization=True)
+
+    @staticmethod
+    def none() -> ErrorModel:
+        """No error source: the ideal robot (pulses stay whole)."""
+        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
+
+
+@dataclass(frozen=True, slots=True)
+class RobotProfile:
+    """Everything that describes one robot; see ``robot/profiles/ideal.toml``."""
+
+    name: str
+    description: str
+    geometry: Geometry
+    timing: Timing
+    motion: Motion
+    controller: Gains
+    sonar: SonarSpec
+    errors: ErrorModel
+
+    def with_errors(self, errors: ErrorModel) -> RobotProfile:
+        """The same robot with another error model."""
+        return dataclasses.replace(self, errors=errors)
+
+
+def _positive(v: float) -> str | None:
+    return None if v > 0 else "must be > 0"
+
+
+def _non_negative(v: float) -> str | None:
+    return None if v >= 0 else "must be >= 0"
+
+
+def _any(_: float) -> str | None:
+    return None
+
+
+def _unit_interval(v: float) -> str | None:
+    return None if 0 <= v < 1 else "must be in [0, 1)"
+
+
+_SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
+    "geometry": (Geometry, {
+        "wheelbase_mm": _positive, "mm_per_pulse_left": _positive,
+        "mm_per_pulse_right": _positive, "body_length_mm": _positive,
+        "body_width_mm": _positive, "sonar_offset_mm": _non_negative,
+    }),
+    "timing": (Timing, {"control_period_s": _positive, "sonar_period_s": _positive}),
+    "motion": (Motion, {
+        "speed_min_mm_s": _positive, "speed_max_mm_s": _positive,
+        "speed_default_mm_s": _positive, "wheel_accel_mm_s2": _positive,
+        "path_decel_mm_s2": _positive, "spin_speed_mm_s": _positive,
+        "manual_speed_mm_s": _positive, "manual_hold_s": _positive, "fifo_capacity": int,
+    }),
+    "controller": (Gains, {
+        "k1": _unit_interval, "k2_mm_per_rad": _non_negative, "k3_s": _positive,
+        "k4_mm": _positive,
+    }),
+    "sonar": (SonarSpec, {
+        "max_range_mm": _positive, "cone_half_angle_deg": _non_negative, "n_rays": int,
+        "range_noise_mm": _non_negative, "stop_margin_mm": _non_negative,
+        "resume_hysteresis_mm": _non_negative,
+    }),
+    "errors": (ErrorModel, {
+        "placement_sigma_mm": _non_negative, "placement_sigma_deg": _non_negative,
+        "slip_per_accel_s2": _non_negative, "slip_sigma": _non_negative,
+        "wear_per_run": _non_negative, "diameter_mismatch": _any,
+        "wheelbase_error_mm": _any, "pulse_quantization": bool,
+    }),
+}
+
+
+def _field(where: str, key: str, raw: Any, rule: Any) -> Any:
+    if rule is bool:
+        if not isinstance(raw, bool):
+            raise ProfileError(f"{where}.{key}: must be true or false, got {raw!r}")
+        return raw
+    if rule is int:
+        if isinstance(raw, bool) or not isinstance(raw, int) or raw < 1:
+            raise ProfileError(f"{where}.{key}: must be a whole number >= 1, got {raw!r}")
+        return raw
+    if isinstance(raw, bool) or not isinstance(raw, int | float) or not math.isfinite(raw):
+        raise ProfileError(f"{where}.{key}: must be a finite number, got {raw!r}")
+    problem = rule(float(raw))
+    if problem:
+        raise ProfileError(f"{where}.{key}: {problem}, got {raw!r}")
+    return float(raw)
+
+
+def profile_from_dict(data: dict[str, Any], source: str = "<profile>") -> RobotProfile:
+    """Build and validate a profile from parsed TOML; errors name ``source`` and the key."""
+    try:
+        return _profile_from_dict(data)
+    except ProfileError as exc:
+        raise ProfileError(f"{source}: {exc}") from None
+
+
+def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
+    unknown = set(data) - set(_SECTIONS) - {"name", "description"}
+    if unknown:
+        raise ProfileError(f"unknown key {sorted(unknown)[0]!r}")
+    name = data.get("name")
+    if not isinstance(name, str) or not name:
+        raise ProfileError("name: must be a non-empty string")
+    parts: dict[str, Any] = {}
+    for section, (cls, rules) in _SECTIONS.items():
+        table = data.get(section)
+        if not isinstance(table, dict):
+            raise ProfileError(f"{section}: missing table [{section}]")
+        extra = set(table) - set(rules)
+        if extra:
+            raise ProfileError(f"{section}.{sorted(extra)[0]}: unknown key")
+        values = {}
+        for key, rule in rules.items():
+            if key not in table:
+                raise ProfileError(f"{section}.{key}: missing")
+            values[key] = _field(section, key, table[key], rule)
+        parts[section] = cls(**values)
+    motion: Motion = parts["motion"]
+    if not motion.speed_min_mm_s <= motion.speed_default_mm_s <= motion.speed_max_mm_s:
+        raise ProfileError("motion.speed_default_mm_s: must lie between speed_min and speed_max")
+    return RobotProfile(name=name, description=str(data.get("description", "")), **parts)
+
+
+def load_profile(name_or_path: str | Path) -> RobotProfile:
+    """Load a profile by name (``ideal``, ``paper``: files in ``robot/profiles``) or path."""
+    text = str(name_or_path)
+    path = Path(text)
+    if not text.endswith(".toml") and "/" not in text and "\\" not in text:
+        path = PROFILE_DIR / f"{text}.toml"
+        if not path.is_file():
+            known = ", ".join(sorted(p.stem for p in PROFILE_DIR.glob("*.toml")))
+            raise ProfileError(f"unknown profile {text!r}; known profiles: {known}")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ProfileError(f"{path}: cannot read profile: {exc.strerror or exc}") from None
+    try:
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ProfileError(f"{path}: not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProfileError(f"{path}: {exc}") from None
+    return profile_from_dict(data, path.name)

@@ -1,0 +1,158 @@
+"""A simulated robot: the robot's own executive on a simulated plant, with sonar and
+telemetry. The emulator behind a serial port runs exactly this, one tick per poll period."""
+
+from __future__ import annotations
+
+import copy
+import math
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from robot.commands import Command
+from robot.executive import Executive, PoseReport
+from robot.frames import Pose
+from robot.plant import Plant
+from robot.profile import RobotProfile
+from robot.telemetry import Telemetry
+
+if TYPE_CHECKING:
+    from robot.sonar import Obstacles
+
+NAN = math.nan
+INF = math.inf
+
+
+def placed_pose(profile: RobotProfile, rng: np.random.Generator, pose: Pose) -> Pose:
+    """Where the robot really stands when a person puts it down at ``pose``: the profile's
+    placement error, drawn from ``rng`` (three normals, drawn even when the sigmas are zero, so
+    a profile change does not shift the rest of the random stream)."""
+    e = profile.errors
+    dx, dy, dt = rng.standard_normal(3)
+    return (pose[0] + e.placement_sigma_mm * dx, pose[1] + e.placement_sigma_mm * dy,
+            pose[2] + math.radians(e.placement_sigma_deg) * dt)
+
+
+class SimRobot:
+    """One simulated robot.
+
+    - ``profile``: the robot's description and error model.
+    - ``rng``: the only source of randomness (placement, slip noise, sonar noise).
+    - ``start_pose``: where the robot is put down, (x_mm, y_mm, theta_rad) in the reference
+      frame; the robot believes it stands exactly there, the body stands off by the placement
+      error.
+    - ``obstacles``: what the sonar sees (``robot.sonar.Obstacles``), or None for open floor.
+    - ``run_index``: runs this robot drove before (wheel wear).
+    - ``record``: keep per-tick telemetry.
+    """
+
+    def __init__(self, profile: RobotProfile, rng: np.random.Generator | None = None,
+                 start_pose: Pose = (0.0, 0.0, 0.0), obstacles: Obstacles | None = None,
+                 run_index: int = 0, record: bool = True) -> None:
+        self.profile = profile
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.executive = Executive(profile)
+        ex = self.executive
+        ex.x_mm, ex.y_mm, ex.theta_rad = start_pose
+        self.plant = Plant(profile, self.rng, placed_pose(profile, self.rng, start_pose),
+                           run_index)
+        self.obstacles = obstacles
+        self.telemetry = Telemetry() if record else None
+        self._sonar_early = INF
+        self._sonar_range = INF
+        self._echo: tuple[float, float] = (NAN, NAN)
+        self._last_true: Pose = self.plant.pose
+
+    # ------------------------------------------------------------------ commands
+
+    def submit(self, command: Command) -> PoseReport | None:
+        """Give the robot a command (see :meth:`robot.executive.Executive.submit`)."""
+        return self.executive.submit(command)
+
+    # ------------------------------------------------------------------ time
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time since the robot was put down."""
+        return self.executive.time_s
+
+    def tick(self) -> None:
+        """One control period: sonar, executive, plant, telemetry."""
+        ex = self.executive
+        plant = self.plant
+        if self.obstacles is not None:
+            self._sense()
+        start = plant.pose
+        pulses_left, pulses_right = ex.tick(self._sonar_range)
+        true = plant.step(pulses_left, pulses_right)
+        self._last_true = start
+        if self.telemetry is not None:
+            target = ex.target
+            path = ex.path_pose
+            echo = self._echo
+            self.telemetry.append((
+                ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
+                path[0], path[1], path[2],
+                target[0] if target else NAN, target[1] if target else NAN,
+                ex.cmd_left_mm_s, ex.cmd_right_mm_s,
+                plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
+                float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
+                self._sonar_early, self._sonar_range, echo[0], echo[1],
+            ))
+
+    def _sense(self) -> None:
+        """The two 5 ms sonar readings of the last period: halfway through it, and at its end."""
+        from robot.sonar import cast_beam
+
+        s = self.profile.sonar
+        offset = self.profile.geometry.sonar_offset_mm
+        half = math.radians(s.cone_half_angle_deg)
+        readings = []
+        a, b = self._last_true, self.plant.pose
+        for pose in (((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2), b):
+            x = pose[0] + offset * math.cos(pose[2])
+            y = pose[1] + offset * math.sin(pose[2])
+            rng_mm, ex, ey = cast_beam(self.obstacles, x, y, pose[2], half, s.max_range_mm,
+                                       s.n_rays)
+            if math.isfinite(rng_mm) and s.range_noise_mm:
+                rng_mm = max(0.0, rng_mm + s.range_noise_mm * float(self.rng.standard_normal()))
+            readings.append((rng_mm, ex, ey))
+        self._sonar_early = readings[0][0]
+        self._sonar_range, ex_, ey_ = readings[1]
+        self._echo = (ex_, ey_)
+
+    def run(self, duration_s: float) -> None:
+        """Advance by ``duration_s`` of simulated time (whole periods)."""
+        for _ in range(round(duration_s / self.profile.timing.control_period_s)):
+            self.tick()
+
+    def run_until_idle(self, max_s: float = 600.0) -> bool:
+        """Tick until every queued command is done and the robot rests, at most ``max_s``
+        simulated seconds; True when it went idle."""
+        ex = self.executive
+        for _ in range(round(max_s / self.profile.timing.control_period_s)):
+            if ex.is_idle:
+                return True
+            self.tick()
+        return ex.is_idle
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def true_pose(self) -> Pose:
+        """Where the body really is (reference frame)."""
+        return self.plant.pose
+
+    @property
+    def estimated_pose(self) -> Pose:
+        """Where the robot believes it is (reference frame)."""
+        return self.executive.estimated_pose
+
+    @property
+    def sonar(self) -> tuple[float, float, float]:
+        """The latest sonar reading: range (mm from the sensor, inf for no echo) and echo point."""
+        return (self._sonar_range, *self._echo)
+
+    def clone(self) -> SimRobot:
+        """An independent copy in the same state, random stream included (SIMULATION mode)."""
+        return copy.deepcopy(self)

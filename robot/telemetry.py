@@ -1,0 +1,75 @@
+"""Per-tick telemetry in columns: numpy arrays, not a Python object per tick.
+
+Rows are staged in one flat list of floats and packed into float64 blocks of
+``BLOCK_ROWS`` rows; :meth:`Telemetry.columns` gives a dict of 1-D arrays by column name.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+COLUMNS: tuple[str, ...] = (
+    "time_s",
+    "true_x_mm", "true_y_mm", "true_theta_rad",
+    "est_x_mm", "est_y_mm", "est_theta_rad",
+    "path_x_mm", "path_y_mm", "path_theta_rad",
+    "target_x_mm", "target_y_mm",
+    "cmd_left_mm_s", "cmd_right_mm_s",
+    "actual_left_mm_s", "actual_right_mm_s",
+    "pulses_left", "pulses_right",
+    "status", "active_seq", "fifo_depth",
+    "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm",
+)
+"""Column names, in row order. Units are in the names. ``target_*`` and ``echo_*`` are NaN
+when there is no temporary target or no echo; sonar ranges are inf when nothing echoes.
+``sonar_early_mm`` is the reading 5 ms into the period, ``sonar_range_mm`` the one at its end.
+Angles are not wrapped (they are continuous over the run)."""
+
+INDEX = {name: i for i, name in enumerate(COLUMNS)}
+WIDTH = len(COLUMNS)
+BLOCK_ROWS = 4096
+
+
+class Telemetry:
+    """A growing table with the columns of :data:`COLUMNS`."""
+
+    def __init__(self) -> None:
+        self._blocks: list[np.ndarray] = []
+        self._staged: list[float] = []
+        self._rows = 0
+
+    def append(self, row: tuple[float, ...]) -> None:
+        """Add one row (a tuple of ``WIDTH`` floats in column order)."""
+        self._staged.extend(row)
+        self._rows += 1
+        if len(self._staged) >= BLOCK_ROWS * WIDTH:
+            self._pack()
+
+    def _pack(self) -> None:
+        if self._staged:
+            self._blocks.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
+            self._staged = []
+
+    def __len__(self) -> int:
+        return self._rows
+
+    def table(self, start: int = 0) -> np.ndarray:
+        """Rows from ``start`` on, as an (n, WIDTH) float64 array."""
+        self._pack()
+        if not self._blocks:
+            return np.empty((0, WIDTH))
+        if len(self._blocks) > 1:
+            self._blocks = [np.concatenate(self._blocks)]
+        return self._blocks[0][start:]
+
+    def columns(self, start: int = 0) -> dict[str, np.ndarray]:
+        """Rows from ``start`` on, as a dict of 1-D arrays by column name."""
+        table = self.table(start)
+        return {name: table[:, i] for i, name in enumerate(COLUMNS)}
+
+    def copy(self) -> Telemetry:
+        """An independent copy."""
+        other = Telemetry()
+        other._blocks = [self.table().copy()] if self._rows else []
+        other._rows = self._rows
+        return other

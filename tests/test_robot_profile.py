@@ -1,0 +1,54 @@
+"""Profiles: the shipped ones load; bad values are named by file and key."""
+
+from __future__ import annotations
+
+import pytest
+
+from robot.errors import ProfileError
+from robot.profile import PROFILE_DIR, load_profile
+
+
+def write_variant(tmp_path, old, new):
+    text = (PROFILE_DIR / "ideal.toml").read_text()
+    assert old in text
+    path = tmp_path / "bad.toml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_shipped_profiles_load_and_ideal_has_no_error_source():
+    ideal, paper = load_profile("ideal"), load_profile("paper")
+    assert ideal.errors.placement_sigma_mm == 0.0 and ideal.errors.slip_sigma == 0.0
+    assert ideal.errors.pulse_quantization
+    assert paper.errors.slip_sigma > 0.0
+    assert ideal.timing.control_period_s == 0.01 and ideal.timing.sonar_period_s == 0.005
+    assert (ideal.motion.speed_min_mm_s, ideal.motion.speed_max_mm_s) == (200.0, 1000.0)
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("k1 = 0.5 ", "k1 = 1.2 ", r"bad\.toml: controller\.k1: must be in \[0, 1\), got 1\.2"),
+    ("wheelbase_mm = 200.0", "wheelbase_mm = -1", r"geometry\.wheelbase_mm: must be > 0"),
+    ("fifo_capacity = 32", "fifo_capacity = 2.5", r"motion\.fifo_capacity: must be a whole"),
+    ("pulse_quantization = true", "pulse_quantization = 1", r"errors\.pulse_quantization"),
+    ("k3_s = 0.15", "k3_s = \"fast\"", r"controller\.k3_s: must be a finite number"),
+    ("n_rays = 7", "n_rays = 7\ncolour = 3", r"sonar\.colour: unknown key"),
+    ("k4_mm = 50.0", "", r"controller\.k4_mm: missing"),
+    ("[timing]", "[timing", r"bad\.toml: "),
+])
+def test_bad_profile_values_name_the_file_and_key(tmp_path, old, new, message):
+    with pytest.raises(ProfileError, match=message):
+        load_profile(write_variant(tmp_path, old, new))
+
+
+def test_unknown_profile_name_lists_the_known_ones():
+    with pytest.raises(ProfileError, match="known profiles: ideal, paper"):
+        load_profile("fast")
+
+
+def test_error_model_only_keeps_one_source():
+    paper = load_profile("paper").errors
+    slip = paper.only("slip")
+    assert slip.slip_sigma == paper.slip_sigma and slip.placement_sigma_mm == 0.0
+    assert slip.wear_per_run == 0.0 and slip.diameter_mismatch == 0.0
+    with pytest.raises(ProfileError, match="unknown error source"):
+        paper.only("gravity")
