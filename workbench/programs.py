@@ -1,0 +1,77 @@
+"""Where a session's command stream comes from: a program file.
+
+This is the seam between the workbench and the language. ``plain_commands`` reads the
+plain-command files of the first end-to-end run (one command per line, cm and degrees, for
+robot 1); the robot language (``interpreter``) replaces it behind :func:`load_program`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from pathlib import Path
+
+from robot import commands as c
+from robot.commands import Command
+from robot.errors import OutOfRange
+from workbench.errors import WorkbenchError
+
+
+class ProgramFileError(WorkbenchError):
+    """A program file can't be read or holds a bad line; the message says file:line:col."""
+
+
+_PLAIN: dict[str, tuple[type[Command], str]] = {
+    # mnemonic: (class, parameter kinds: l = length in cm, a = angle in deg, v = mm/s)
+    "GO": (c.Go, "llal"), "GOREL": (c.GoRel, "llal"), "STOP": (c.Stop, "lla"),
+    "SPIN": (c.Spin, "a"), "VELOCITY": (c.Velocity, "v"), "SET": (c.SetPose, "lla"),
+    "GSET": (c.GSetPose, "lla"), "HOLD": (c.Hold, ""), "START": (c.Start, ""),
+    "CANCEL": (c.Cancel, ""),
+}
+
+
+def plain_commands(text: str, filename: str) -> list[tuple[int, Command]]:
+    """Parse plain commands (e.g. ``GO 100 0 0 -20``) for robot 1; LOGON 1 comes first."""
+    out: list[tuple[int, Command]] = [(1, c.Logon())]
+    for number, line in enumerate(text.splitlines(), start=1):
+        words = line.split()
+        if not words or words[0].startswith("'"):
+            continue
+        name = words[0].upper()
+        where = f"{filename}:{number}:{line.index(words[0]) + 1}"
+        if name not in _PLAIN:
+            raise ProgramFileError(f"{where}: unknown command {words[0]!r}")
+        cls, kinds = _PLAIN[name]
+        if len(words) - 1 != len(kinds):
+            raise ProgramFileError(
+                f"{where}: {name} takes {len(kinds)} parameters, got {len(words) - 1}")
+        values = []
+        for word, kind in zip(words[1:], kinds, strict=True):
+            try:
+                value = float(word)
+            except ValueError:
+                raise ProgramFileError(
+                    f"{filename}:{number}:{line.index(word) + 1}: {word!r} is not a number"
+                ) from None
+            values.append(value * 10.0 if kind == "l" else
+                          math.radians(value) if kind == "a" else value)
+        try:
+            out.append((1, cls(*values)))
+        except OutOfRange as exc:
+            raise ProgramFileError(f"{where}: {exc}") from None
+    return out
+
+
+def read_text(path: Path) -> str:
+    """A program file's text, or a clear error naming the file."""
+    try:
+        return path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ProgramFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ProgramFileError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+
+
+def load_program(path: Path) -> Iterator[tuple[int, Command]]:
+    """The command stream of a program file."""
+    return iter(plain_commands(read_text(path), str(path)))

@@ -1,0 +1,68 @@
+"""Building sessions from `--robot N=SPEC` options, and the end-of-run report."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from robot.profile import load_profile
+from robot.sim import SimRobot
+from robot.status import status_names
+from workbench.errors import UsageError
+from workbench.robots import RobotHandle, SimHandle, pose_cm_deg
+from workbench.session import Session
+
+
+def parse_robot_spec(text: str) -> tuple[int, str]:
+    """``N=SPEC`` -> (N, SPEC); SPEC is ``sim`` or ``serial:URL``."""
+    rid_text, sep, spec = text.partition("=")
+    spec = spec.strip() if sep else "sim"
+    try:
+        rid = int(rid_text)
+    except ValueError:
+        raise UsageError(f"--robot {text!r}: expected N=SPEC with N a robot number") from None
+    if not 1 <= rid <= 255:
+        raise UsageError(f"--robot {text!r}: robot number must be 1..255")
+    if spec != "sim" and not (spec.startswith("serial:") and len(spec) > len("serial:")):
+        raise UsageError(f"--robot {text!r}: SPEC must be 'sim' or 'serial:URL'")
+    return rid, spec
+
+
+def robot_rng(seed: int, robot_id: int) -> np.random.Generator:
+    """The random stream of robot ``robot_id`` in a session seeded with ``seed``."""
+    return np.random.default_rng([seed, robot_id])
+
+
+def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = False
+                 ) -> Session:
+    """A session with the robots of ``specs`` (robot 1 simulated when none is given)."""
+    prof = load_profile(profile)
+    handles: dict[int, RobotHandle] = {}
+    for text in specs or ["1=sim"]:
+        rid, spec = parse_robot_spec(text)
+        if rid in handles:
+            raise UsageError(f"--robot {text!r}: robot {rid} given twice")
+        if spec == "sim":
+            handles[rid] = SimHandle(rid, SimRobot(prof, robot_rng(seed, rid)))
+        else:
+            from workbench.serial_robot import SerialRobot
+
+            handles[rid] = SerialRobot.open(rid, spec.removeprefix("serial:"))
+            realtime = True
+    return Session(handles, period_s=prof.timing.control_period_s, realtime=realtime)
+
+
+def final_report(session: Session) -> dict[str, Any]:
+    """The JSON shape of DESIGN.md: poses in cm and degrees, status names, simulated time."""
+    robots: dict[str, Any] = {}
+    for rid, state in session.states().items():
+        entry: dict[str, Any] = {}
+        if state.true is not None:
+            entry["true"] = pose_cm_deg(state.true)
+        entry["estimated"] = pose_cm_deg(state.estimated)
+        entry["status"] = status_names(state.flags)
+        if state.error:
+            entry["error"] = state.error
+        robots[str(rid)] = entry
+    return {"robots": robots, "sim_time_s": round(session.now_s, 3)}

@@ -1,0 +1,178 @@
+"""A session: the robots of one workbench run, the clock, and the execution of command streams.
+
+Program order (paper 4.1.3, DESIGN.md): slow commands go to their robot's outbox at once and
+are fed to its FIFO as it drains; a fast command waits until the slow commands issued to *the
+same robot* before it have been carried out (so GET reports the pose after the motions before
+it), then acts. Waiting per robot, not for every robot, lets LOGON 1 ... LOGON 2 ... programs
+move both robots at once.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+from robot.commands import Command, Get, GGet
+from robot.errors import CommandRefused
+from robot.executive import PoseReport
+from workbench.errors import WorkbenchError
+from workbench.robots import RobotHandle, RobotState
+
+OUTBOX_HIGH_WATER = 256
+"""A program that streams slow commands forever waits while a robot has this many queued."""
+
+
+class UnknownRobot(WorkbenchError):
+    """A command names a robot that is not in the session."""
+
+
+class SessionTimeout(WorkbenchError):
+    """The robots did not finish within the session's time limit."""
+
+
+@dataclass(frozen=True, slots=True)
+class LogEntry:
+    """One line of the command log: when, which robot, what (a command, reply or error)."""
+
+    time_s: float
+    robot_id: int
+    kind: str  # "command", "reply", "error", "status"
+    text: str
+
+
+Listener = Callable[[LogEntry], None]
+
+
+class Session:
+    """Robots by id, one clock, and a log of every command and reply.
+
+    ``realtime`` paces the clock to the wall clock (needed when any robot is real or behind a
+    port); otherwise simulated time runs as fast as the machine allows.
+    """
+
+    def __init__(self, handles: dict[int, RobotHandle], *, period_s: float = 0.01,
+                 realtime: bool = False, max_s: float = 3600.0) -> None:
+        self.handles = dict(handles)
+        self.period_s = period_s
+        self.realtime = realtime
+        self.max_s = max_s
+        self.now_s = 0.0
+        self.log: list[LogEntry] = []
+        self.listeners: list[Listener] = []
+        self._wall0 = time.monotonic()
+
+    # ------------------------------------------------------------------ log
+
+    def note(self, robot_id: int, kind: str, text: str) -> None:
+        """Add a line to the command log and tell the listeners."""
+        entry = LogEntry(self.now_s, robot_id, kind, text)
+        self.log.append(entry)
+        for listener in self.listeners:
+            listener(entry)
+
+    # ------------------------------------------------------------------ time
+
+    def step(self) -> None:
+        """Advance the clock by one period and let every robot catch up."""
+        self.now_s += self.period_s
+        if self.now_s > self.max_s:
+            raise SessionTimeout(f"the robots were still busy after {self.max_s:g} s")
+        if self.realtime:
+            delay = self._wall0 + self.now_s - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+        for handle in self.handles.values():
+            handle.service(self.now_s)
+
+    def wait_idle(self, robot_ids: Iterable[int] | None = None) -> None:
+        """Advance time until the given robots (default: all) are idle."""
+        ids = list(self.handles) if robot_ids is None else list(robot_ids)
+        while not all(self.handles[i].is_idle() for i in ids):
+            self.step()
+
+    # ------------------------------------------------------------------ commands
+
+    def handle(self, robot_id: int) -> RobotHandle:
+        """The robot with this id, or :class:`UnknownRobot`."""
+        try:
+            return self.handles[robot_id]
+        except KeyError:
+            known = ", ".join(str(i) for i in sorted(self.handles)) or "none"
+            raise UnknownRobot(
+                f"robot {robot_id} is not in this session (robots: {known}); "
+                f"add it with --robot {robot_id}=sim"
+            ) from None
+
+    def send(self, robot_id: int, command: Command, *, in_program: bool = True
+             ) -> PoseReport | None:
+        """Send one command. In a program a fast command first waits for the robot's earlier
+        slow commands; typed at the console it acts at once."""
+        handle = self.handle(robot_id)
+        self.note(robot_id, "command", describe(command))
+        if command.slow:
+            outbox = getattr(handle, "outbox", None)
+            while outbox is not None and len(outbox) >= OUTBOX_HIGH_WATER:
+                self.step()
+            handle.queue_slow(command)
+            return None
+        if in_program:
+            self.wait_idle([robot_id])
+        try:
+            report = handle.send_fast(command)
+        except CommandRefused as exc:
+            self.note(robot_id, "error", str(exc))
+            raise
+        if report is not None and isinstance(command, Get | GGet):
+            self.note(robot_id, "reply", describe_report(command, report))
+        return report
+
+    def execute(self, stream: Iterable[tuple[int, Command]]) -> None:
+        """Carry out a stream of (robot id, command) in program order, then wait until every
+        robot is idle."""
+        for robot_id, command in stream:
+            self.send(robot_id, command)
+        self.wait_idle()
+
+    def states(self) -> dict[int, RobotState]:
+        """Every robot's latest state."""
+        return {i: h.latest() for i, h in sorted(self.handles.items())}
+
+    def close(self) -> None:
+        """Release every robot's link."""
+        for handle in self.handles.values():
+            handle.close()
+
+
+def describe(command: Command) -> str:
+    """A command as the language writes it (cm, degrees), for logs."""
+    import math
+
+    name = command.mnemonic
+    fields = []
+    for field, value in _fields(command):
+        if field.endswith("_mm"):
+            fields.append(f"{value / 10:g}")
+        elif field.endswith("_rad"):
+            fields.append(f"{math.degrees(value):g}")
+        else:
+            fields.append(f"{value:g}")
+    return " ".join([name, *fields])
+
+
+def _fields(command: Command) -> list[tuple[str, float]]:
+    from dataclasses import fields
+
+    return [(f.name, getattr(command, f.name)) for f in fields(command)]
+
+
+def describe_report(command: Command, report: PoseReport) -> str:
+    """A GET/GGET reply in cm and degrees with the status flags."""
+    import math
+
+    from robot.status import status_names, unpack_status_word
+
+    flags, count = unpack_status_word(report.status_word)
+    return (f"{command.mnemonic}: x={report.x_mm / 10:.1f} cm y={report.y_mm / 10:.1f} cm "
+            f"theta={math.degrees(report.theta_rad):.1f} deg "
+            f"status={' '.join(status_names(flags))} accepted={count}")
