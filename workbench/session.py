@@ -42,6 +42,7 @@ class LogEntry:
 
 
 Listener = Callable[[LogEntry], None]
+StepHook = Callable[["Session"], None]
 
 
 class Session:
@@ -60,6 +61,7 @@ class Session:
         self.now_s = 0.0
         self.log: list[LogEntry] = []
         self.listeners: list[Listener] = []
+        self.step_hooks: list[StepHook] = []  # called after every step (e.g. a recorder)
         self._wall0 = time.monotonic()
 
     # ------------------------------------------------------------------ log
@@ -84,6 +86,8 @@ class Session:
                 time.sleep(delay)
         for handle in self.handles.values():
             handle.service(self.now_s)
+        for hook in self.step_hooks:
+            hook(self)
 
     def wait_idle(self, robot_ids: Iterable[int] | None = None) -> None:
         """Advance time until the given robots (default: all) are idle."""
@@ -142,6 +146,12 @@ class Session:
         """Release every robot's link."""
         for handle in self.handles.values():
             handle.close()
+
+    def add_robot(self, robot_id: int, handle: RobotHandle) -> None:
+        """Add a robot to the session (the console's LOGON of a robot not yet known)."""
+        if robot_id in self.handles:
+            raise WorkbenchError(f"robot {robot_id} is already in the session")
+        self.handles[robot_id] = handle
 
 
 def describe(command: Command) -> str:
