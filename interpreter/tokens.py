@@ -16,8 +16,10 @@ from interpreter.diagnostics import Diagnostic
 
 MAX_LINE_CHARS = 10_000
 """Longest line accepted; a longer one is one diagnostic (robot programs have short lines)."""
-MAX_SOURCE_CHARS = 2_000_000
+MAX_SOURCE_CHARS = 16_000_000
 """Largest program accepted, in characters."""
+MAX_TOKENS = 500_000
+"""Most tokens accepted in one program (bounds memory and time for huge inputs)."""
 MAX_NUMBER_DIGITS = 6
 """A numeral with more digits is out of range whatever it says (and is never converted)."""
 
@@ -82,6 +84,12 @@ def tokenize(source: str, filename: str) -> tuple[list[Token], list[Diagnostic]]
         return tokens, diagnostics
     lines = source.split("\n")
     for line_no, text in enumerate(lines, start=1):
+        if len(tokens) > MAX_TOKENS:
+            diagnostics.append(
+                Diagnostic(filename, line_no, 1, f"program is too large (more than {MAX_TOKENS} "
+                                                 "tokens); the rest is not checked")
+            )
+            break
         if len(text) > MAX_LINE_CHARS:
             diagnostics.append(
                 Diagnostic(filename, line_no, 1, f"line is too long ({len(text)} characters; "
