@@ -8,6 +8,7 @@ The report-level helpers are ``endpoint_scatter``, ``trajectories`` and ``error_
 from __future__ import annotations
 
 from trials.plotting.axes import Axes, covariance_ellipse
+from trials.plotting.charts import endpoint_scatter, error_histograms, trajectories
 from trials.plotting.errors import PlotArgumentError, PlotDataError, PlotError, PlotWriteError
 from trials.plotting.figure import Figure
 from trials.plotting.style import Style
@@ -21,4 +22,7 @@ __all__ = [
     "PlotWriteError",
     "Style",
     "covariance_ellipse",
+    "endpoint_scatter",
+    "error_histograms",
+    "trajectories",
 ]

@@ -109,7 +109,7 @@ def _equalize(
 
 def _ticks(lo: float, hi: float, length_px: float, style: Style, step: float | None = None):
     if step is None:
-        step = nice_step(hi - lo, max(2, int(length_px / style.tick_spacing_px)))
+        step = nice_step(hi - lo, max(3, int(length_px / style.tick_spacing_px)))
     ticks = ticks_for_step(lo, hi, step)
     return ticks, [format_tick(float(t), step) for t in ticks], step
 
@@ -226,8 +226,8 @@ def _panel(ax: Axes, cell: Rect, style: Style) -> Panel:
         xlim, ylim = xlim0, ylim0
         if ax.equal:
             xlim, ylim = _equalize(xlim, ylim, w, h)
-            sx = nice_step(xlim[1] - xlim[0], max(2, int(w / style.tick_spacing_px)))
-            sy = nice_step(ylim[1] - ylim[0], max(2, int(h / style.tick_spacing_px)))
+            sx = nice_step(xlim[1] - xlim[0], max(3, int(w / style.tick_spacing_px)))
+            sy = nice_step(ylim[1] - ylim[0], max(3, int(h / style.tick_spacing_px)))
             step = max(sx, sy)
             xt, xl, _ = _ticks(*xlim, w, style, step)
             yt, yl, _ = _ticks(*ylim, h, style, step)

@@ -211,8 +211,7 @@ def _marker_distance(
             (math.cos(math.radians(-30)), -0.5 * sign),
             (-math.cos(math.radians(-30)), -0.5 * sign),
         ]
-        dyc = dy + sign * 0.2 * r  # put the centroid a little below the centre
-        return np.maximum.reduce([nx * dx + ny * dyc for nx, ny in normals]) - apothem
+        return np.maximum.reduce([nx * dx + ny * dy for nx, ny in normals]) - apothem
     if marker == "x":
         dx, dy = (dx + dy) * np.float32(math.sqrt(0.5)), (dx - dy) * np.float32(math.sqrt(0.5))
     arm = r
