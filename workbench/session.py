@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from robot.commands import Command, Get, GGet
 from robot.errors import CommandRefused
@@ -39,6 +40,7 @@ class LogEntry:
     robot_id: int
     kind: str  # "command", "reply", "error", "status"
     text: str
+    command: Command | None = None  # the command itself, for kind "command"
 
 
 Listener = Callable[[LogEntry], None]
@@ -53,8 +55,9 @@ class Session:
     """
 
     def __init__(self, handles: dict[int, RobotHandle], *, period_s: float = 0.01,
-                 realtime: bool = False, max_s: float = 3600.0) -> None:
+                 realtime: bool = False, max_s: float = 3600.0, layout: Any = None) -> None:
         self.handles = dict(handles)
+        self.layout = layout  # a workbench.layout Layout, or None for open floor
         self.period_s = period_s
         self.realtime = realtime
         self.max_s = max_s
@@ -66,9 +69,10 @@ class Session:
 
     # ------------------------------------------------------------------ log
 
-    def note(self, robot_id: int, kind: str, text: str) -> None:
+    def note(self, robot_id: int, kind: str, text: str, command: Command | None = None
+             ) -> None:
         """Add a line to the command log and tell the listeners."""
-        entry = LogEntry(self.now_s, robot_id, kind, text)
+        entry = LogEntry(self.now_s, robot_id, kind, text, command)
         self.log.append(entry)
         for listener in self.listeners:
             listener(entry)
@@ -113,7 +117,7 @@ class Session:
         """Send one command. In a program a fast command first waits for the robot's earlier
         slow commands; typed at the console it acts at once."""
         handle = self.handle(robot_id)
-        self.note(robot_id, "command", describe(command))
+        self.note(robot_id, "command", describe(command), command)
         if command.slow:
             outbox = getattr(handle, "outbox", None)
             while outbox is not None and len(outbox) >= OUTBOX_HIGH_WATER:
