@@ -1,0 +1,94 @@
+"""The sonar stops the robot before obstacles and lets it go on when the way is clear."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from robot import commands as c
+from robot.sonar import Obstacles
+from robot.status import Status
+from tests.robot_helpers import robot
+
+WALL_X_MM = 2500.0
+
+
+def wall() -> Obstacles:
+    return Obstacles.from_shapes(segments=[(WALL_X_MM, -1500.0, WALL_X_MM, 1500.0)])
+
+
+def front_x(r) -> np.ndarray:
+    cols = r.telemetry.columns()
+    half = r.profile.geometry.body_length_mm / 2
+    return cols["true_x_mm"] + half * np.cos(cols["true_theta_rad"])
+
+
+@pytest.mark.parametrize("speed", range(200, 1001, 100))
+def test_a_robot_driven_at_a_wall_stops_before_touching_it(speed):
+    r = robot(obstacles=wall())
+    r.submit(c.Velocity(speed))
+    r.submit(c.Go(0, 0, 0, 10000))
+    r.run(WALL_X_MM / speed + 4.0)
+    assert front_x(r).max() < WALL_X_MM
+    assert r.executive.obstacle
+    assert r.executive.status_word & Status.OBSTACLE
+    assert r.executive.cmd_left_mm_s == 0.0 and r.executive.cmd_right_mm_s == 0.0
+    # it stopped close to the wall, not far back
+    assert WALL_X_MM - front_x(r)[-1] < r.profile.sonar.stop_margin_mm + 150.0
+
+
+def test_a_pillar_beside_the_path_does_not_stop_the_robot():
+    pillar = Obstacles.from_shapes(circles=[(1500.0, 250.0, 50.0)])
+    r = robot(obstacles=pillar)
+    r.submit(c.Stop(3000, 0, 0))
+    assert r.run_until_idle(20)
+    cols = r.telemetry.columns()
+    assert not (cols["status"].astype(int) & int(Status.OBSTACLE)).any()
+    assert r.true_pose[0] == pytest.approx(3000.0, abs=2.0)
+    # the pillar was seen by the cone on the way, it just wasn't in the way
+    assert np.isfinite(cols["sonar_range_mm"]).any()
+
+
+def test_an_obstacle_removed_while_waiting_lets_it_reach_its_stop_target():
+    r = robot(obstacles=wall())
+    r.submit(c.Stop(3000, 0, 0))
+    r.run(8.0)
+    assert r.executive.obstacle and not r.executive.is_idle
+    waited_at = r.true_pose[0]
+    r.obstacles = Obstacles.empty()
+    assert r.run_until_idle(20)
+    assert not r.executive.obstacle
+    assert waited_at < r.true_pose[0]
+    assert math.hypot(r.true_pose[0] - 3000.0, r.true_pose[1]) < 3.0
+
+
+def test_hold_start_and_cancel_keep_their_meaning_while_waiting():
+    r = robot(obstacles=wall())
+    r.submit(c.Stop(3000, 0, 0))
+    r.run(8.0)
+    r.submit(c.Hold())
+    r.obstacles = Obstacles.empty()
+    r.run(2.0)
+    assert r.executive.hold and r.executive.cmd_left_mm_s == 0.0  # held, though clear
+    r.submit(c.Start())
+    r.run(0.5)
+    assert r.executive.cmd_left_mm_s > 0.0
+    r.submit(c.Cancel())
+    assert r.run_until_idle(5)
+    assert len(r.executive.fifo) == 0
+
+
+def test_every_sonar_reading_and_pause_is_in_the_telemetry():
+    r = robot(obstacles=wall())
+    r.submit(c.Go(0, 0, 0, 10000))
+    r.run(7.0)
+    cols = r.telemetry.columns()
+    rng, early = cols["sonar_range_mm"], cols["sonar_early_mm"]
+    seen = np.isfinite(rng)
+    assert seen.any() and np.isfinite(early).any()
+    # the echo point lies on the wall, at the reported range from the sensor
+    assert np.allclose(cols["echo_x_mm"][seen], WALL_X_MM, atol=1e-6)
+    paused = (cols["status"].astype(int) & int(Status.OBSTACLE)) != 0
+    assert paused.any() and paused[-1]
