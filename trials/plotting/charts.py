@@ -188,7 +188,7 @@ def trajectories(
     fig = Figure(width_px, height_px, title=title)
     ax = fig.axes[0]
     ax.set_xlabel("x (cm)").set_ylabel("y (cm)").set_equal_aspect()
-    colors = sequential(len(lines)) if len(lines) > 1 else [palette_color(0)]
+    colors = sequential(len(lines)) if len(lines) > 1 else [palette_color(0)] * len(lines)
     any_data = False
     ends_x, ends_y, ends_c = [], [], []
     for i, ((rx, ry), color) in enumerate(zip(lines, colors, strict=True)):
@@ -275,14 +275,14 @@ def _error_panel(ax: Axes, name: str, values: np.ndarray, unit: str) -> None:
     sep = "" if unit == "°" else " "
     v = values[np.isfinite(values)]
     dropped = values.size - v.size
-    note = f"n = {v.size}" + (f", {dropped} NaN left out" if dropped else "")
+    note = f"n = {v.size}" + (f" + {dropped} NaN" if dropped else "")
     ax.set_title(f"{name}  ({note})").set_xlabel(f"{name} ({unit})").set_ylabel("runs")
     if v.size == 0:
         _no_data(ax, "no finite values")
         return
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if v.size >= 2 else math.nan
-    counts, _ = ax.hist(v, color=palette_color(0), alpha=0.85)
+    counts, edges = ax.hist(v, color=palette_color(0), alpha=0.85)
     ax.set_ylim(0.0, max(1.0, math.ceil(float(counts.max()) * 1.45)))  # room for the legend
     if math.isfinite(std) and std > 0:
         ax.axvspan(
@@ -295,14 +295,15 @@ def _error_panel(ax: Axes, name: str, values: np.ndarray, unit: str) -> None:
     ax.axvline(
         mean, color=palette_color(1), width_px=2.0, label=f"mean = {format_value(mean)}{sep}{unit}"
     )
-    ax.axvline(0.0, color="darkgray", width_px=1.0, dash="dotted")
+    if edges[0] <= 0.0 <= edges[-1]:  # zero error, if it is in view; never widens the view
+        ax.axvline(0.0, color="darkgray", width_px=1.0, dash="dotted")
     if not (math.isfinite(std) and std > 0):
         ax.text(
-            0.97,
+            0.03,
             0.96,
             "σ = n/a" if not math.isfinite(std) else "σ = 0",
             coords="axes",
-            ha="right",
+            ha="left",
             va="top",
         )
     ax.legend("best")

@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from trials.plotting.axes import Axes
 from trials.plotting.errors import PlotArgumentError, PlotWriteError
 from trials.plotting.style import Style
+
+if TYPE_CHECKING:
+    from trials.plotting.layout import Panel
 
 
 class Figure:
@@ -49,6 +53,17 @@ class Figure:
     def set_title(self, title: str | None) -> Figure:
         self.title = title
         return self
+
+    def panels(self) -> list[Panel]:
+        """The pixel geometry the backends will use: one ``Panel`` per axes (rect, limits, ticks).
+
+        ``panel.px(x)``, ``panel.py(y)`` map data coordinates to pixel coordinates (y down).
+        """
+        from trials.plotting.layout import layout
+
+        return layout(
+            self.axes, self.nrows, self.ncols, self.width_px, self.height_px, self.title, self.style
+        )
 
     def render_rgb(self) -> np.ndarray:
         """The figure rasterised: uint8 array of shape (height_px, width_px, 3)."""

@@ -111,7 +111,8 @@ def _ticks(lo: float, hi: float, length_px: float, style: Style, step: float | N
     if step is None:
         step = nice_step(hi - lo, max(3, int(length_px / style.tick_spacing_px)))
     ticks = ticks_for_step(lo, hi, step)
-    return ticks, [format_tick(float(t), step) for t in ticks], step
+    top = max(abs(lo), abs(hi))
+    return ticks, [format_tick(float(t), step, top) for t in ticks], step
 
 
 def legend_entries(ax: Axes) -> list[tuple[object, str]]:

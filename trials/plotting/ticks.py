@@ -47,16 +47,20 @@ def decimals_for_step(step: float) -> int:
     return 10
 
 
-def format_tick(value: float, step: float) -> str:
+def format_tick(value: float, step: float, axis_max: float | None = None) -> str:
     """A tick label: as many decimals as the step needs, a true minus sign, never '-0'.
 
-    Very large or very small magnitudes use a compact exponent form (``2.5e6``).
+    If the axis reaches 1e6 (``axis_max``, the largest magnitude on it; default ``value``) with
+    a step to match, or everything is below 1e-2 with a step below 1e-4, every label of the
+    axis uses the compact exponent form (``2.5e6``); otherwise fixed decimals.
     """
-    mag = max(abs(value), abs(step))
-    if mag >= 1e6 or (0 < abs(step) < 1e-4):
-        if value == 0:
+    mag = max(abs(value) if axis_max is None else abs(axis_max), abs(step))
+    big = mag >= 1e6 and abs(step) >= 1e-3 * mag  # 1e6 .. 5e6, but not 1000001 .. 1000005
+    tiny = 0 < abs(step) < 1e-4 and mag < 1e-2
+    if big or tiny:
+        if abs(value) < abs(step) * 1e-9:
             return "0"
-        text = f"{value:.3g}".replace("e+0", "e").replace("e-0", "e-").replace("e+", "e")
+        text = _compact_exponent(f"{value:.4g}")
     else:
         text = f"{value:.{decimals_for_step(step)}f}"
     if text.startswith("-"):
@@ -65,11 +69,16 @@ def format_tick(value: float, step: float) -> str:
     return text
 
 
+def _compact_exponent(text: str) -> str:
+    if "e" not in text:
+        return text
+    mant, exp = text.split("e")
+    return f"{mant}e{int(exp)}"
+
+
 def format_value(value: float, digits: int = 3) -> str:
     """A number for annotations (``digits`` significant figures, true minus sign)."""
     if not math.isfinite(value):
         return "nan" if math.isnan(value) else ("inf" if value > 0 else MINUS + "inf")
-    text = f"{value:.{digits}g}"
-    if "e" not in text and abs(value) >= 10**digits:
-        text = f"{value:.0f}"
+    text = _compact_exponent(f"{value:.{digits}g}")
     return text.replace("-", MINUS)

@@ -1,0 +1,87 @@
+"""SVG output: well-formed XML with the elements the figure holds, at the layout's positions."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from trials.plotting import Figure
+
+NS = {"s": "http://www.w3.org/2000/svg"}
+
+
+def _parse(fig: Figure, tmp_path) -> ET.Element:
+    path = fig.save(tmp_path / "fig.svg")
+    root = ET.parse(path).getroot()
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    assert root.get("width") == str(fig.width_px) and root.get("height") == str(fig.height_px)
+    return root
+
+
+def test_svg_holds_lines_markers_ellipses_bars_text_and_a_legend(tmp_path):
+    fig = Figure(640, 480, title="All <kinds> & sorts")
+    ax = fig.axes[0]
+    ax.plot([0, 1, 2], [0, 1, 0], label="line")
+    ax.scatter([0.5, 1.5], [0.5, 0.5], label="points")
+    ax.ellipse((1, 0.5), cov=[[0.1, 0], [0, 0.05]], label="1σ")
+    ax.bars([0, 0.5, 1.0], [0.2, 0.3], label="bars")
+    ax.axvline(1.0, dash="dashed")
+    ax.arrows([1.0], [0.2], [45.0])
+    ax.legend()
+    root = _parse(fig, tmp_path)
+    assert len(root.findall(".//s:polyline", NS)) >= 3
+    assert len(root.findall(".//s:g[@class='markers']/s:circle", NS)) >= 2
+    assert len(root.findall(".//s:g[@class='data']//s:ellipse", NS)) == 1
+    assert root.findall(".//s:g[@class='legend']", NS)
+    texts = [t.text for t in root.iter("{http://www.w3.org/2000/svg}text")]
+    assert "All <kinds> & sorts" in texts  # escaped in the file, intact after parsing
+    assert {"line", "points", "1σ", "bars"} <= set(texts)
+    dashed = [
+        p for p in root.iter("{http://www.w3.org/2000/svg}polyline") if p.get("stroke-dasharray")
+    ]
+    assert dashed
+
+
+def test_svg_ellipse_has_the_covariance_semi_axes_and_angle(tmp_path):
+    fig = Figure(500, 500)
+    ax = fig.axes[0]
+    ax.set_xlim(-5, 5).set_ylim(-5, 5).set_equal_aspect()
+    theta = math.radians(30)
+    rot = np.array([[math.cos(theta), -math.sin(theta)], [math.sin(theta), math.cos(theta)]])
+    cov = rot @ np.diag([4.0, 1.0]) @ rot.T
+    ax.ellipse((1.0, 2.0), cov=cov, n_sigma=2.0)
+    p = fig.panels()[0]
+    root = _parse(fig, tmp_path)
+    (el,) = root.findall(".//s:g[@class='data']//s:ellipse", NS)
+    assert float(el.get("cx")) == pytest.approx(float(p.px(1.0)), abs=0.01)
+    assert float(el.get("cy")) == pytest.approx(float(p.py(2.0)), abs=0.01)
+    assert float(el.get("rx")) == pytest.approx(2 * 2.0 * p.sx, abs=0.02)
+    assert float(el.get("ry")) == pytest.approx(2 * 1.0 * p.sx, abs=0.02)
+    # SVG y points down, so a counter-clockwise 30° in data is rotate(-30) (mod 180)
+    angle = float(el.get("transform").split("(")[1].split()[0])
+    assert (angle + 30) % 180 == pytest.approx(0, abs=0.01) or (angle + 30) % 180 == (
+        pytest.approx(180, abs=0.01)
+    )
+
+
+def test_svg_clips_the_data_to_the_panel(tmp_path):
+    fig = Figure(400, 300)
+    fig.axes[0].plot([0, 1], [0, 1])
+    root = _parse(fig, tmp_path)
+    clip = root.find(".//s:clipPath/s:rect", NS)
+    x0, y0, x1, y1 = fig.panels()[0].rect
+    assert float(clip.get("x")) == x0 and float(clip.get("width")) == x1 - x0
+    assert float(clip.get("y")) == y0 and float(clip.get("height")) == y1 - y0
+    assert root.find(".//s:g[@clip-path]", NS) is not None
+
+
+def test_nan_splits_an_svg_line_into_separate_polylines(tmp_path):
+    fig = Figure(400, 300)
+    fig.axes[0].plot([0, 1, np.nan, 2, 3], [0, 1, np.nan, 1, 0])
+    root = _parse(fig, tmp_path)
+    lines = root.findall(".//s:g[@class='data']//s:polyline", NS)
+    assert len(lines) == 2
+    assert all("nan" not in ln.get("points") for ln in lines)
