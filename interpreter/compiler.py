@@ -66,7 +66,8 @@ class Fault(Exception):
 def _div(a: int, b: int, span: Span) -> int:
     if b == 0:
         raise Fault("division by zero", span)
-    return wrap16(int(a / b))  # exact for int16 operands; truncates toward zero as C does
+    q = int(a / b)  # exact for int16 operands; truncates toward zero as C does
+    return q if q <= INT16_MAX else wrap16(q)  # only -32768 / -1 overflows
 
 
 def _mod(a: int, b: int, span: Span) -> int:
@@ -160,6 +161,20 @@ class _ExprCompiler:
             return lambda: v[i] * v[j]
         f = self.exact(left)
         g = self.exact(right)
+        if isinstance(left, Var):
+            i = left.index
+            if op == "+":
+                return lambda: v[i] + g()
+            if op == "-":
+                return lambda: v[i] - g()
+            return lambda: v[i] * g()
+        if isinstance(right, Var):
+            j = right.index
+            if op == "+":
+                return lambda: f() + v[j]
+            if op == "-":
+                return lambda: f() - v[j]
+            return lambda: f() * v[j]
         if rc_ is not None:
             k = rc_
             if op == "+":
@@ -180,6 +195,32 @@ class _ExprCompiler:
             return lambda: f() - g()
         return lambda: f() * g()
 
+    @staticmethod
+    def _by_constant(op: str, f: ExprFn, k: int) -> ExprFn | None:
+        """``f() op k`` for a constant k != 0 without the general helper's checks."""
+        if op == "/":
+
+            def div_k() -> int:
+                q = int(f() / k)
+                return q if q <= INT16_MAX else wrap16(q)
+
+            return div_k
+        if op == "%":
+
+            def mod_k() -> int:
+                a = f()
+                return a - k * int(a / k)
+
+            return mod_k
+        if op == "^" and k > 0:
+
+            def pow_k() -> int:
+                x = pow(f(), k, 65536)
+                return x if x <= INT16_MAX else wrap16(x)
+
+            return pow_k
+        return None
+
     def wrapped(self, node: Expr) -> ExprFn:
         """A closure whose value is the expression's int16 value."""
         v = self.v
@@ -196,11 +237,18 @@ class _ExprCompiler:
             rc_ = self.const(node.right)
             if rc_ is not None and rc_ != 0:
                 k = rc_
-                return lambda: fn(f(), k, span)
+                fast = self._by_constant(node.op, f, k)
+                return fast if fast is not None else lambda: fn(f(), k, span)
             g = self.wrapped(node.right)
             return lambda: fn(f(), g(), span)
         e = self.exact(node)
-        return lambda: wrap16(e())
+
+        def wrap() -> int:
+            x = e()
+            # The range test is cheaper than the call; wrap16 is still the one definition.
+            return x if INT16_MIN <= x <= INT16_MAX else wrap16(x)
+
+        return wrap
 
 
 # -- commands ----------------------------------------------------------------------------
@@ -241,6 +289,17 @@ def _make(name: str, build: Callable[[list[int]], rc.Command], values: list[int]
 
 # -- statements --------------------------------------------------------------------------
 
+_IfFactory = Callable[[ExprFn, int, Instruction, int], Instruction]
+_IF_CONST: dict[str, _IfFactory] = {
+    "=": lambda f, k, then, nxt: lambda: then() if f() == k else nxt,
+    "<>": lambda f, k, then, nxt: lambda: then() if f() != k else nxt,
+    "<": lambda f, k, then, nxt: lambda: then() if f() < k else nxt,
+    ">": lambda f, k, then, nxt: lambda: then() if f() > k else nxt,
+    "<=": lambda f, k, then, nxt: lambda: then() if f() <= k else nxt,
+    ">=": lambda f, k, then, nxt: lambda: then() if f() >= k else nxt,
+}
+"""IF against a constant, one closure per comparison (no operator call per test)."""
+
 
 class _Compiler:
     def __init__(self, program: Program, state: MachineState, gosub_depth: int) -> None:
@@ -253,17 +312,8 @@ class _Compiler:
 
     def statement(self, index: int, stmt: Statement) -> Instruction:
         nxt = index + 1
-        st = self.st
-        v = st.variables
         if isinstance(stmt, Assign):
-            t = stmt.target.index
-            f = self.ex.exact(stmt.value)
-
-            def assign() -> int:
-                v[t] = wrap16(f())
-                return nxt
-
-            return assign
+            return self._assign(stmt, nxt)
         if isinstance(stmt, Goto):
             target = self.program.labels[stmt.label]
             return lambda: target
@@ -281,6 +331,41 @@ class _Compiler:
             return self._next(index, stmt)
         assert isinstance(stmt, Command)
         return self._command(stmt, nxt)
+
+    def _assign(self, stmt: Assign, nxt: int) -> Instruction:
+        v = self.st.variables
+        t = stmt.target.index
+        value = stmt.value
+        c = self.ex.const(value)
+        if c is not None:
+
+            def assign_const() -> int:
+                v[t] = c
+                return nxt
+
+            return assign_const
+        if (isinstance(value, Binary) and value.op in ("+", "-")
+                and isinstance(value.left, Var) and self.ex.const(value.right) is not None):
+            i = value.left.index
+            k = self.ex.const(value.right)
+            assert k is not None
+            if value.op == "-":
+                k = -k
+
+            def assign_step() -> int:  # V = W + k, the commonest statement of all
+                x = v[i] + k
+                v[t] = x if INT16_MIN <= x <= INT16_MAX else wrap16(x)
+                return nxt
+
+            return assign_step
+        f = self.ex.exact(value)
+
+        def assign() -> int:
+            x = f()
+            v[t] = x if INT16_MIN <= x <= INT16_MAX else wrap16(x)
+            return nxt
+
+        return assign
 
     def _gosub(self, stmt: Gosub, nxt: int) -> Instruction:
         target = self.program.labels[stmt.label]
@@ -320,7 +405,14 @@ class _Compiler:
         }[stmt.relop]
         k = self.ex.const(stmt.right)
         if k is not None:
+            fast = _IF_CONST.get(stmt.relop)
+            if fast is not None:
+                return fast(left, k, then, nxt)
             return lambda: then() if cmp(left(), k) else nxt
+        if isinstance(stmt.left, Var) and isinstance(stmt.right, Var):
+            v = self.st.variables
+            i, j = stmt.left.index, stmt.right.index
+            return lambda: then() if cmp(v[i], v[j]) else nxt
         return lambda: then() if cmp(left(), right()) else nxt
 
     def _for(self, index: int, stmt: For) -> Instruction:
@@ -429,4 +521,4 @@ def compile_program(program: Program, state: MachineState, gosub_depth: int) -> 
     return code
 
 
-__all__ = ["HALT", "INT16_MIN", "Fault", "Instruction", "compile_program"]
+__all__ = ["HALT", "Fault", "Instruction", "compile_program"]

@@ -27,6 +27,10 @@ class ProgramError(InterpreterError):
         more = len(self.diagnostics) - 1
         super().__init__(first + (f" (and {more} more)" if more > 0 else ""))
 
+    def format(self) -> str:
+        """Every diagnostic with its source line and caret, as `workbench check` prints."""
+        return "\n".join(d.format(self.source) for d in self.diagnostics)
+
 
 class ProgramRuntimeError(InterpreterError):
     """A running program stopped: ``diagnostic`` says where (the statement) and why."""
@@ -35,3 +39,7 @@ class ProgramRuntimeError(InterpreterError):
         self.diagnostic = diagnostic
         self.source = source
         super().__init__(diagnostic.headline())
+
+    def format(self) -> str:
+        """The diagnostic with its source line and caret."""
+        return self.diagnostic.format(self.source)

@@ -56,6 +56,16 @@ def test_precedence_and_associativity(expr, expected):
     assert value(expr) == expected
 
 
+@pytest.mark.parametrize(
+    ("expr", "expected"),
+    [("A / -1", -32768), ("A % -1", 0), ("B % -3", 1), ("C % 3", -1), ("C / 2", -3),
+     ("A ^ 1", -32768), ("B ^ 2", 49), ("C ^ 3", -343), ("B ^ -1", 0), ("A / 2", -16384),
+     ("A - 1", 32767), ("B * C * A", -32768), ("A + B + C", -32768), ("C * 4681", -32767)],
+)
+def test_variable_with_constant_operands_at_int16_edges(expr, expected):
+    assert value(expr, "A = -32768\nB = 7\nC = -7") == expected
+
+
 def test_variables_in_expressions_wrap_each_use():
     assert value("A * A * A / 2", "A = 100") == wrap16(wrap16(100 * 100 * 100) // 2)
     assert value("A + 1", "A = 32767") == -32768
