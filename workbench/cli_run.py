@@ -19,16 +19,38 @@ def run(
     profile: Annotated[str, typer.Option(help="Robot profile name or TOML path.")] = "ideal",
     seed: Annotated[int, typer.Option(help="Seed of the simulated robots' randomness.")] = 0,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    dry_run: Annotated[bool, typer.Option(
+        "--dry-run", help="Print each robot's command stream in wire units; move nothing.")
+    ] = False,
+    limit: Annotated[int, typer.Option(
+        help="With --dry-run: stop after this many commands (endless programs).")] = 1000,
+    max_s: Annotated[float, typer.Option(
+        "--max-s", help="Stop with an error after this much session time (s).")] = 3600.0,
 ) -> None:
     """Run PROGRAM and report where each robot ended."""
-    from workbench.programs import load_program
+    from interpreter import ProgramError, ProgramRuntimeError, format_all
+    from workbench.programs import load_program, parse_program_file
     from workbench.runner import final_report, make_session
 
-    session = make_session(robot or [], profile=profile, seed=seed)
     try:
-        session.execute(load_program(program))
-        report = final_report(session)
+        if dry_run:
+            from interpreter import dry_run as wire_lines
+
+            for line in wire_lines(parse_program_file(program), limit=limit):
+                typer.echo(line)
+            return
+        stream = load_program(program)
+    except ProgramError as exc:
+        typer.echo(format_all(exc.diagnostics, exc.source), err=True)
+        raise typer.Exit(1) from None
+    session = make_session(robot or [], profile=profile, seed=seed, max_s=max_s)
+    try:
+        session.execute(stream)
+    except ProgramRuntimeError as exc:
+        typer.echo(exc.diagnostic.format(exc.source), err=True)
+        raise typer.Exit(1) from None
     finally:
+        report = final_report(session)
         session.close()
     if json_out:
         typer.echo(json.dumps(report))
@@ -37,4 +59,4 @@ def run(
             est = state["estimated"]
             typer.echo(f"robot {rid}: x={est['x_cm']} cm y={est['y_cm']} cm "
                        f"theta={est['theta_deg']} deg  {' '.join(state['status'])}")
-        typer.echo(f"simulated time {report['sim_time_s']} s")
+        typer.echo(f"session time {report['sim_time_s']} s")

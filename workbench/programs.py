@@ -1,8 +1,9 @@
-"""Where a session's command stream comes from: a program file.
+"""Where a session's command stream comes from: a program file in the robot language.
 
-This is the seam between the workbench and the language. ``plain_commands`` reads the
-plain-command files of the first end-to-end run (one command per line, cm and degrees, for
-robot 1); the robot language (``interpreter``) replaces it behind :func:`load_program`.
+This is the seam between the workbench and the language: :func:`load_program` reads and
+parses a program once, before anything moves, and gives the lazy stream of (robot id,
+command) that the session carries out. ``plain_commands`` reads the plain-command files of
+the first end-to-end run (``.cmd``: one command per line, cm and degrees, for robot 1).
 """
 
 from __future__ import annotations
@@ -72,6 +73,21 @@ def read_text(path: Path) -> str:
         raise ProgramFileError(f"{path}: not UTF-8 text (byte {exc.start})") from None
 
 
-def load_program(path: Path) -> Iterator[tuple[int, Command]]:
-    """The command stream of a program file."""
-    return iter(plain_commands(read_text(path), str(path)))
+def parse_program_file(path: Path, statement_budget: int | None = None):
+    """Read and parse a robot-language program; raises ``interpreter.ProgramError`` with every
+    static problem, or :class:`ProgramFileError` when the file can't be read."""
+    from interpreter import parse
+
+    text = read_text(path)
+    return parse(text.removeprefix("\ufeff"), str(path))
+
+
+def load_program(path: Path, statement_budget: int | None = None
+                 ) -> Iterator[tuple[int, Command]]:
+    """The command stream of a program file (``.cmd``: plain commands; else the language)."""
+    if path.suffix == ".cmd":
+        return iter(plain_commands(read_text(path), str(path)))
+    from interpreter import DEFAULT_STATEMENT_BUDGET, run
+
+    program = parse_program_file(path)
+    return run(program, statement_budget=statement_budget or DEFAULT_STATEMENT_BUDGET)

@@ -34,23 +34,29 @@ def robot_rng(seed: int, robot_id: int) -> np.random.Generator:
     return np.random.default_rng([seed, robot_id])
 
 
-def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = False
-                 ) -> Session:
-    """A session with the robots of ``specs`` (robot 1 simulated when none is given)."""
+def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = False,
+                 max_s: float = 3600.0) -> Session:
+    """A session with the robots of ``specs``. With no specs every robot a program names is
+    simulated (robot 1 from the start)."""
     prof = load_profile(profile)
+
+    def simulated(rid: int) -> RobotHandle:
+        return SimHandle(rid, SimRobot(prof, robot_rng(seed, rid)))
+
     handles: dict[int, RobotHandle] = {}
     for text in specs or ["1=sim"]:
         rid, spec = parse_robot_spec(text)
         if rid in handles:
             raise UsageError(f"--robot {text!r}: robot {rid} given twice")
         if spec == "sim":
-            handles[rid] = SimHandle(rid, SimRobot(prof, robot_rng(seed, rid)))
+            handles[rid] = simulated(rid)
         else:
             from workbench.serial_robot import SerialRobot
 
             handles[rid] = SerialRobot.open(rid, spec.removeprefix("serial:"))
             realtime = True
-    return Session(handles, period_s=prof.timing.control_period_s, realtime=realtime)
+    return Session(handles, period_s=prof.timing.control_period_s, realtime=realtime,
+                   max_s=max_s, factory=None if specs else simulated)
 
 
 def final_report(session: Session) -> dict[str, Any]:

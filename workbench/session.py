@@ -55,8 +55,10 @@ class Session:
     """
 
     def __init__(self, handles: dict[int, RobotHandle], *, period_s: float = 0.01,
-                 realtime: bool = False, max_s: float = 3600.0, layout: Any = None) -> None:
+                 realtime: bool = False, max_s: float = 3600.0, layout: Any = None,
+                 factory: Callable[[int], RobotHandle] | None = None) -> None:
         self.handles = dict(handles)
+        self.factory = factory  # makes a robot a command names that is not yet in the session
         self.layout = layout  # a workbench.layout Layout, or None for open floor
         self.period_s = period_s
         self.realtime = realtime
@@ -83,7 +85,9 @@ class Session:
         """Advance the clock by one period and let every robot catch up."""
         self.now_s += self.period_s
         if self.now_s > self.max_s:
-            raise SessionTimeout(f"the robots were still busy after {self.max_s:g} s")
+            raise SessionTimeout(
+                f"the robots were still busy after {self.max_s:g} s of session time "
+                "(a program that never ENDs runs until stopped; --max-s sets the limit)")
         if self.realtime:
             delay = self._wall0 + self.now_s - time.monotonic()
             if delay > 0:
@@ -106,6 +110,10 @@ class Session:
         try:
             return self.handles[robot_id]
         except KeyError:
+            if self.factory is not None:
+                self.handles[robot_id] = handle = self.factory(robot_id)
+                handle.service(self.now_s)
+                return handle
             known = ", ".join(str(i) for i in sorted(self.handles)) or "none"
             raise UnknownRobot(
                 f"robot {robot_id} is not in this session (robots: {known}); "

@@ -1,0 +1,102 @@
+"""`workbench run`: the end-to-end path from a program file to the robots' end poses."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", "from workbench.cli import main; main()", *args],
+        capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+    )
+
+
+@pytest.mark.parametrize("program", ["examples/square.rob", "examples/square.cmd"])
+def test_run_json_of_the_square_ends_at_the_origin_facing_minus_90(program):
+    done = workbench("run", program, "--json")
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)  # stdout holds the JSON object and nothing else
+    robot = report["robots"]["1"]
+    for key in ("true", "estimated"):
+        pose = robot[key]
+        assert abs(pose["x_cm"]) < 0.3 and abs(pose["y_cm"]) < 0.3
+        assert abs(pose["theta_deg"] + 90.0) < 0.5
+    assert robot["status"] == ["LOGON", "AUTO", "IDLE"]
+    assert report["sim_time_s"] > 5.0
+
+
+def test_run_simulates_every_robot_a_program_logs_on():
+    done = workbench("run", "examples/two_robots.rob", "--json")
+    assert done.returncode == 0, done.stderr
+    robots = json.loads(done.stdout)["robots"]
+    assert set(robots) == {"1", "2"}
+    assert robots["2"]["true"]["y_cm"] == pytest.approx(100.0, abs=0.3)
+    assert robots["2"]["true"]["theta_deg"] == pytest.approx(180.0, abs=0.5) or \
+        robots["2"]["true"]["theta_deg"] == pytest.approx(-180.0, abs=0.5)
+
+
+def test_run_with_explicit_robots_refuses_one_the_program_names_but_was_not_given():
+    done = workbench("run", "examples/two_robots.rob", "--robot", "1=sim")
+    assert done.returncode == 1
+    assert "robot 2 is not in this session" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_same_seed_same_paper_profile_same_end_pose_and_another_seed_differs():
+    a = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "3")
+    b = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "3")
+    c = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "4")
+    assert a.stdout == b.stdout
+    assert json.loads(a.stdout)["robots"]["1"]["true"] != json.loads(c.stdout)["robots"]["1"][
+        "true"]
+
+
+def test_dry_run_prints_the_wire_stream_and_moves_nothing():
+    done = workbench("run", "examples/square.rob", "--dry-run")
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert "robot 1: GO x=1000 y=0 theta=0 e=-200" in lines
+    assert lines.count("robot 1: GOREL x=0 y=1000 theta=900 e=-200") == 3
+    assert "robot 1: STOP x=0 y=0 theta=-900" in lines
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ("LOGON 1\nGO 1 2 3\n", "prog.rob:2:1: error: GO takes 4 parameters"),
+    ("LOGON 1\nA = 0\nB = 5 / A\n", "prog.rob:3:"),
+    ("LOGON 1\nVELOCITY 100\n", "outside 200..1000 mm/s"),
+])
+def test_bad_programs_give_file_line_col_messages_and_exit_1(tmp_path, text, expected):
+    path = tmp_path / "prog.rob"
+    path.write_text(text)
+    done = workbench("run", str(path), "--json")
+    assert done.returncode == 1
+    assert expected in done.stderr.replace(str(tmp_path) + "/", "")
+    assert "Traceback" not in done.stderr
+    assert done.stdout == ""
+
+
+@pytest.mark.parametrize(("args", "expected"), [
+    (["run", "nosuch.rob"], "nosuch.rob: cannot read"),
+    (["run", "examples/square.rob", "--robot", "x=sim"], "expected N=SPEC"),
+    (["run", "examples/square.rob", "--robot", "1=usb"], "SPEC must be 'sim' or 'serial:URL'"),
+    (["run", "examples/square.rob", "--profile", "fast"], "unknown profile 'fast'"),
+])
+def test_bad_options_name_what_is_wrong(args, expected):
+    done = workbench(*args)
+    assert done.returncode in (1, 2)
+    assert expected in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_an_endless_program_stops_at_the_session_time_limit_with_a_message():
+    done = workbench("run", "examples/patrol.rob", "--max-s", "30")
+    assert done.returncode == 1
+    assert "still busy after 30 s" in done.stderr
