@@ -1,0 +1,276 @@
+"""The workspace layout: frozen items in cm and degrees, and the frozen ``Layout`` holding them.
+
+Shapes (``Segment``, ``Polyline``, ``Polygon``, ``Rect``, ``Circle``) are what the sonar sees
+(walls and obstacles alike); ``Label`` is text for people; ``Pose`` is a named place (a dock,
+a start point) that programs and trials refer to by name. Every item has a positive integer
+``id``, unique in its layout. ``check_item`` says what is wrong with an item; the file reader
+and the editing functions both use it, so a layout that exists is always valid.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+from robot.sonar import Obstacles, polygon_segments, rectangle_segments
+from workbench.errors import LayoutError
+
+FORMAT_NAME = "workbench-layout"
+FORMAT_VERSION = 1
+MAX_COORD_CM = 100_000.0  # 1 km: farther than any workspace, nearer than nonsense
+MAX_TEXT = 200
+POSE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_\-]{0,63}")
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A straight wall from (x0_cm, y0_cm) to (x1_cm, y1_cm)."""
+
+    id: int
+    x0_cm: float
+    y0_cm: float
+    x1_cm: float
+    y1_cm: float
+    kind = "segment"
+
+
+@dataclass(frozen=True)
+class Polyline:
+    """An open chain of walls through ``points_cm`` (at least 2 points)."""
+
+    id: int
+    points_cm: tuple[Point, ...]
+    kind = "polyline"
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A closed obstacle outline through ``points_cm`` (at least 3 points; the last joins the
+    first)."""
+
+    id: int
+    points_cm: tuple[Point, ...]
+    kind = "polygon"
+
+
+@dataclass(frozen=True)
+class Rect:
+    """An axis-aligned rectangle with its lower-left corner at (x_cm, y_cm); its four sides
+    are walls."""
+
+    id: int
+    x_cm: float
+    y_cm: float
+    width_cm: float
+    height_cm: float
+    kind = "rect"
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A round obstacle (pillar) centred at (x_cm, y_cm)."""
+
+    id: int
+    x_cm: float
+    y_cm: float
+    radius_cm: float
+    kind = "circle"
+
+
+@dataclass(frozen=True)
+class Label:
+    """Text at (x_cm, y_cm), for people only; the sonar does not see it."""
+
+    id: int
+    x_cm: float
+    y_cm: float
+    text: str
+    kind = "label"
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A named pose (dock, start point): position in cm, heading in degrees (CCW from +x)."""
+
+    id: int
+    name: str
+    x_cm: float
+    y_cm: float
+    theta_deg: float
+    kind = "pose"
+
+
+Item = Segment | Polyline | Polygon | Rect | Circle | Label | Pose
+SHAPES = (Segment, Polyline, Polygon, Rect, Circle)
+KINDS: dict[str, type] = {
+    c.kind: c for c in (Segment, Polyline, Polygon, Rect, Circle, Label, Pose)
+}
+
+
+def _coord_problem(v: float) -> str | None:
+    if not math.isfinite(v):
+        return "must be a finite number"
+    if abs(v) > MAX_COORD_CM:
+        return f"must lie within +-{MAX_COORD_CM:g} cm, got {v:g}"
+    return None
+
+
+def check_item(item: Item) -> list[tuple[str | int | tuple[str | int, ...], str]]:
+    """Problems with one item's values, as ``(field, message)``; empty when it is valid.
+
+    ``field`` is a key such as ``"radius_cm"`` or a tuple such as ``("points_cm", 2, 0)``.
+    """
+    out: list[tuple[str | int | tuple[str | int, ...], str]] = []
+    if isinstance(item.id, bool) or not isinstance(item.id, int) or item.id < 1:
+        out.append(("id", f"must be a positive integer, got {item.id!r}"))
+    scalars = [
+        f for f in ("x0_cm", "y0_cm", "x1_cm", "y1_cm", "x_cm", "y_cm") if hasattr(item, f)
+    ]
+    for f in scalars:
+        msg = _coord_problem(getattr(item, f))
+        if msg:
+            out.append((f, msg))
+    if isinstance(item, Polyline | Polygon):
+        need = 2 if isinstance(item, Polyline) else 3
+        if len(item.points_cm) < need:
+            out.append(("points_cm", f"a {item.kind} needs at least {need} points, "
+                                     f"got {len(item.points_cm)}"))
+        for i, p in enumerate(item.points_cm):
+            for j, v in enumerate(p):
+                msg = _coord_problem(v)
+                if msg:
+                    out.append((("points_cm", i, j), msg))
+    if isinstance(item, Rect):
+        for f in ("width_cm", "height_cm"):
+            v = getattr(item, f)
+            if not (math.isfinite(v) and 0 < v <= 2 * MAX_COORD_CM):
+                out.append((f, f"must be > 0 (and finite), got {v:g}"))
+    if isinstance(item, Circle):
+        v = item.radius_cm
+        if not (math.isfinite(v) and 0 < v <= MAX_COORD_CM):
+            out.append(("radius_cm", f"must be > 0 (and finite), got {v:g}"))
+    if isinstance(item, Label):
+        if not item.text.strip():
+            out.append(("text", "must not be empty"))
+        elif len(item.text) > MAX_TEXT:
+            out.append(("text", f"must be at most {MAX_TEXT} characters"))
+        elif any(ord(ch) < 32 for ch in item.text):
+            out.append(("text", "must be one line (no control characters)"))
+    if isinstance(item, Pose):
+        if not POSE_NAME.fullmatch(item.name):
+            out.append(("name", "must be a name of letters, digits, '_' or '-', starting "
+                                f"with a letter or '_' (at most 64), got {item.name!r}"))
+        if not (math.isfinite(item.theta_deg) and abs(item.theta_deg) <= 360.0):
+            out.append(("theta_deg", f"must lie within +-360 degrees, got {item.theta_deg:g}"))
+    return out
+
+
+def item_points(item: Item) -> list[Point]:
+    """The item's defining points in cm (corners, ends, centre), for bounds and moves."""
+    if isinstance(item, Segment):
+        return [(item.x0_cm, item.y0_cm), (item.x1_cm, item.y1_cm)]
+    if isinstance(item, Polyline | Polygon):
+        return list(item.points_cm)
+    if isinstance(item, Rect):
+        return [(item.x_cm, item.y_cm), (item.x_cm + item.width_cm, item.y_cm + item.height_cm)]
+    if isinstance(item, Circle):
+        r = item.radius_cm
+        return [(item.x_cm - r, item.y_cm - r), (item.x_cm + r, item.y_cm + r)]
+    return [(item.x_cm, item.y_cm)]
+
+
+def anchor(item: Item) -> Point:
+    """Where the item's id is drawn: a segment's midpoint, a shape's first point or centre."""
+    if isinstance(item, Segment):
+        return ((item.x0_cm + item.x1_cm) / 2, (item.y0_cm + item.y1_cm) / 2)
+    if isinstance(item, Polyline | Polygon):
+        return item.points_cm[0]
+    return (item.x_cm, item.y_cm)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A workspace: a name and items (in file order). Units cm and degrees.
+
+    Build one with ``workbench.layout.load`` / ``parse_layout`` or the editing functions;
+    the constructor checks ids are unique and items valid (raises ``LayoutError``).
+    """
+
+    name: str = ""
+    items: tuple[Item, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        problems: list[str] = []
+        seen: set[int] = set()
+        names: set[str] = set()
+        for item in self.items:
+            for f, msg in check_item(item):
+                problems.append(f"item {item.id}: {f if isinstance(f, str) else f[0]}: {msg}")
+            if item.id in seen:
+                problems.append(f"item {item.id}: id used twice")
+            seen.add(item.id)
+            if isinstance(item, Pose):
+                if item.name in names:
+                    problems.append(f"item {item.id}: pose name {item.name!r} used twice")
+                names.add(item.name)
+        if problems:
+            raise LayoutError("; ".join(problems))
+
+    def item(self, item_id: int) -> Item:
+        """The item with this id; ``LayoutError`` if there is none."""
+        for it in self.items:
+            if it.id == item_id:
+                return it
+        ids = ", ".join(str(it.id) for it in self.items) or "none"
+        raise LayoutError(f"no item {item_id} (ids: {ids})")
+
+    @property
+    def poses(self) -> dict[str, Pose]:
+        """Named poses by name."""
+        return {it.name: it for it in self.items if isinstance(it, Pose)}
+
+    def pose(self, name: str) -> Pose:
+        """The named pose; ``LayoutError`` naming the known poses if there is none."""
+        poses = self.poses
+        if name not in poses:
+            known = ", ".join(sorted(poses)) or "none"
+            raise LayoutError(f"no pose named {name!r} (poses: {known})")
+        return poses[name]
+
+    def next_id(self) -> int:
+        """The id the next added item gets: one more than the largest."""
+        return max((it.id for it in self.items), default=0) + 1
+
+    def bounds(self) -> tuple[float, float, float, float] | None:
+        """``(x_min, y_min, x_max, y_max)`` in cm over every item, or None when empty."""
+        pts = [p for it in self.items for p in item_points(it)]
+        if not pts:
+            return None
+        xs = [p[0] for p in pts]
+        ys = [p[1] for p in pts]
+        return min(xs), min(ys), max(xs), max(ys)
+
+    def to_obstacles(self) -> Obstacles:
+        """What the sonar sees, in mm: segments, polylines, polygons and rectangles as
+        segments, circles as circles. Labels and poses are not obstacles."""
+        import numpy as np
+
+        segs: list[np.ndarray] = [np.zeros((0, 4))]
+        circles: list[tuple[float, float, float]] = []
+        for it in self.items:
+            if isinstance(it, Segment):
+                segs.append(np.array([[it.x0_cm, it.y0_cm, it.x1_cm, it.y1_cm]]))
+            elif isinstance(it, Polyline):
+                segs.append(polygon_segments(it.points_cm, closed=False))
+            elif isinstance(it, Polygon):
+                segs.append(polygon_segments(it.points_cm, closed=True))
+            elif isinstance(it, Rect):
+                segs.append(rectangle_segments(it.x_cm, it.y_cm, it.width_cm, it.height_cm))
+            elif isinstance(it, Circle):
+                circles.append((it.x_cm, it.y_cm, it.radius_cm))
+        seg_mm = np.vstack(segs) * 10.0
+        cir_mm = np.array(circles, dtype=np.float64).reshape(-1, 3) * 10.0
+        return Obstacles(segments=seg_mm, circles=cir_mm)
