@@ -279,11 +279,15 @@ _FAST_BUILDERS: dict[str, Callable[[list[int]], rc.Command]] = {
 """Fast commands from their program values after the robot number."""
 
 
-def _make(name: str, build: Callable[[list[int]], rc.Command], values: list[int]) -> rc.Command:
+def _make(
+    name: str, build: Callable[[list[int]], rc.Command], values: list[int], robot: int | None = None
+) -> rc.Command:
+    """The command from its program values; a refused value is a Fault naming the statement
+    as it ran (its values in program units) and the robot's reason."""
     try:
         return build(values)
     except OutOfRange as exc:
-        shown = " ".join(str(x) for x in values)
+        shown = " ".join(str(x) for x in ([robot] if robot is not None else []) + values)
         raise Fault(f"{name} {shown}: the robot refuses it: {exc}") from None
 
 
@@ -500,7 +504,7 @@ class _Compiler:
             robot = robot_fn()
             if robot < 1:
                 raise Fault(f"{name} {robot}: robot numbers are 1..{INT16_MAX}")
-            cmd = _make(name, build, [f() for f in rest])
+            cmd = _make(name, build, [f() for f in rest], robot)
             if name == "LOGON":
                 if robot in st.logged_on:
                     st.logged_on.remove(robot)

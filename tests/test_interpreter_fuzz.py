@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import time
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -63,29 +62,21 @@ def test_deep_nesting_of_any_kind_is_a_diagnostic_or_fine(depth, opener):
     exercise(source)
 
 
-def test_random_bytes_fuzz_for_a_bounded_time():
+def test_random_bytes_fuzz_a_fixed_number_of_inputs():
     rng = np.random.default_rng(20260412)
-    deadline = time.monotonic() + 3.0
-    runs = 0
-    while time.monotonic() < deadline and runs < 5000:
+    for _ in range(3000):  # about a second
         size = int(rng.integers(0, 400))
         data = rng.integers(0, 256, size, dtype=np.uint8).tobytes()
         exercise(data.decode("latin-1"))
         exercise(data.decode("utf-8", errors="replace"))
-        runs += 1
-    assert runs > 50
 
 
-def test_random_program_lines_fuzz_for_a_bounded_time():
+def test_random_program_lines_fuzz_a_fixed_number_of_inputs():
     rng = np.random.default_rng(7)
     words = np.array(VOCABULARY, dtype=object)
-    deadline = time.monotonic() + 3.0
-    runs = 0
-    while time.monotonic() < deadline and runs < 5000:
+    for _ in range(3000):  # about a second
         tokens = words[rng.integers(0, len(words), int(rng.integers(1, 80)))]
         exercise(" ".join(tokens))
-        runs += 1
-    assert runs > 50
 
 
 def test_valid_random_programs_run_or_fail_with_a_diagnostic():

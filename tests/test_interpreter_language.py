@@ -265,6 +265,24 @@ def test_computed_out_of_range_velocity_is_refused_at_run_time():
         commands("LOGON 1\nV = 1001\nVELOCITY V\n")
 
 
+@pytest.mark.parametrize(
+    ("line", "shown"),
+    [("GO 3277 0 0 0", "GO 3277 0 0 0"), ("STOP 0 -3300 0", "STOP 0 -3300 0"),
+     ("SPIN 3277", "SPIN 3277"), ("SET 2 0 0 4000", "SET 2 0 0 4000"),
+     ("GOREL 0 0 0 32767", "GOREL 0 0 0 32767")],
+)
+def test_positions_and_angles_beyond_the_wire_are_runtime_errors(line, shown):
+    with pytest.raises(ProgramRuntimeError) as info:
+        commands(f"LOGON 1\n{line}\n")
+    d = info.value.diagnostic
+    assert d.line == 2 and d.message.startswith(f"{shown}: the robot refuses it")
+
+
+def test_largest_position_the_wire_carries_is_accepted():
+    assert commands("LOGON 1\nGO 3276 -3276 3276 0\n")[1][1] == rc.Go(
+        32760.0, -32760.0, math.radians(3276), 0.0)
+
+
 def test_slow_command_without_logon_is_a_runtime_error():
     with pytest.raises(ProgramRuntimeError, match="no robot is logged on"):
         commands("GO 1 0 0 0\n")
