@@ -105,6 +105,8 @@ def _draw_artist(p: Panel, art: object, surf: Surface, st: Style) -> None:
     elif isinstance(art, Bars):
         bottom = float(p.py(art.bottom))
         for left, right, h in zip(p.px(art.left), p.px(art.right), art.height, strict=True):
+            if h == 0:
+                continue
             top = float(p.py(art.bottom + h))
             surf.rect(float(left), top, float(right), bottom, art.color, art.alpha)
             if art.edgecolor is not None:

@@ -48,9 +48,16 @@ class Canvas:
         h, w = cov.shape
         if h == 0 or w == 0 or alpha <= 0:
             return
+        rgb = np.asarray(color, dtype=np.float32)
+        ys, xs = np.nonzero(cov)
+        if ys.size < 0.25 * cov.size:  # sparse (a thin line across a big box): touch only ink
+            a = (cov[ys, xs] * np.float32(alpha))[:, None]
+            ys, xs = ys + y0, xs + x0
+            px = self.img[ys, xs]
+            self.img[ys, xs] = px + (rgb - px) * a
+            return
         region = self.img[y0 : y0 + h, x0 : x0 + w]
-        a = (cov * np.float32(alpha))[:, :, None]
-        region += (np.asarray(color, dtype=np.float32) - region) * a
+        region += (rgb - region) * (cov * np.float32(alpha))[:, :, None]
 
     # -- rectangles ------------------------------------------------------------------------
     def fill_rect(
