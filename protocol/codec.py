@@ -44,6 +44,9 @@ class _Sentinel(Enum):
 
 
 NEED_DATA = _Sentinel.NEED_DATA
+
+RESERVED_STATUS_BITS = 0x00C0
+"""Status word bits 6 and 7 are always zero; a reply with them set is damaged."""
 """Returned by ``next_event`` when no complete event is buffered."""
 
 
@@ -419,4 +422,7 @@ class MasterEnd:
             reply = REPLY_TYPES[req.code].from_body(req.code, data[:-1])
         except PacketError as exc:
             return Fault("checksum", f"{req.code}: {exc}")
+        if reply.status & RESERVED_STATUS_BITS:
+            return Fault("checksum",
+                         f"{req.code}: reserved status bits set in 0x{reply.status:04x}")
         return Reported(reply)

@@ -52,7 +52,7 @@ class Feeder:
         if not self._unverified:
             return
         assert self.known is not None
-        state = self.link.room()
+        state = self.link.state()
         delta = (unpack_status_word(state.status)[1]
                  - unpack_status_word(self.known.status)[1]) % 256
         if delta == self._unverified:
@@ -77,7 +77,7 @@ class Feeder:
         if not self.outbox:
             return 0
         if self.known is None or refresh or self.known.room == 0:
-            self.known = self.link.room()
+            self.known = self.link.state()
         k = min(len(self.outbox), self.known.room, self.batch)
         if k == 0:
             return 0

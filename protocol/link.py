@@ -250,6 +250,21 @@ class MasterLink:
         assert isinstance(ev, codec.Reported) and isinstance(ev.reply, RoomReply)
         return ev.reply
 
+    def state(self) -> RoomReply:
+        """Room and status word, read until two consecutive replies agree on the accepted
+        count: the paper's 8-bit sum passes about 1 in 256 damaged replies, and a count read
+        wrong would make the master resend a command that arrived, or drop one that did not."""
+        previous: RoomReply | None = None
+        for _ in range(2 * self.config.attempts):
+            reply = self.room()
+            if previous is not None and (reply.status >> 8) == (previous.status >> 8):
+                return reply
+            if previous is not None:
+                self.stats.fault("count")
+            previous = reply
+        raise LinkFault("count", self.url, "ROOM: the accepted count does not read the same "
+                        f"twice in {2 * self.config.attempts} reads")
+
     def pose(self, frame: str = "reference") -> PoseReport:
         """GGET (``reference``) or GET (``path``): the robot's estimated pose and status."""
         ev = self.exchange(Query("N" if frame == "reference" else "Z"))
@@ -295,7 +310,7 @@ class MasterLink:
         assert isinstance(ev, codec.Answered)
         if ev.reply == wire.CAN:
             self.stats.cans += 1
-            raise self._refusal(cmd.mnemonic, self.room(), isinstance(request, Simple))
+            raise self._refusal(cmd.mnemonic, self.state(), isinstance(request, Simple))
         return None
 
     def deliver(self, cmds: Sequence[c.Command], before: RoomReply | None = None) -> RoomReply:
@@ -312,7 +327,7 @@ class MasterLink:
         request = to_packet(cmds[0]) if n == 1 else to_run(cmds)
         what = _name(request)
         if before is None:
-            before = self.room()
+            before = self.state()
         if before.room < n:
             raise self._refusal(what, before, False)
         count0 = unpack_status_word(before.status)[1]
@@ -334,7 +349,7 @@ class MasterLink:
                 self.stats.naks += 1
                 last = _Transient("checksum", "robot answered NAK")
                 self._resync(what)
-            after = self.room()
+            after = self.state()
             delta = (unpack_status_word(after.status)[1] - count0) % 256
             if delta == n:
                 if reply != wire.ACK:

@@ -1,0 +1,260 @@
+"""Line faults between master and robot, in memory and virtual time (seeded numpy Generator):
+bit flips, dropped bytes, inserted garbage, stalls and a line that vanishes.
+
+The figures of the long run (fault seed 1, printed by the test with ``-s``): 10,025
+exchanges carrying 5,506 slow commands; 110,779 bytes on the line, of which 565 bit-flipped,
+291 dropped, 270 garbage bytes inserted, 46 stalls; the master saw 691 faults (351 checksum,
+160 no reply, 109 wrong echo, 49 no echo, 22 bad reply byte), made 1,000 resends, settled 22
+lost ACKs by the accepted count; every command carried out once, in order; 1 of 5,506
+carried out with a value the paper's 8-bit sum could not protect (see the test).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+
+from protocol.emulator import Emulator
+from protocol.errors import LinkFault, NotSupported
+from protocol.faults import FaultRates, MemoryLine
+from protocol.feeder import Feeder
+from protocol.link import LinkConfig, MasterLink
+from protocol.servant import RobotServant
+from protocol.translate import to_packet
+from robot import commands as c
+from robot.errors import FifoFull, WrongMode
+from robot.executive import PoseReport
+from robot.profile import load_profile
+from robot.sim import SimRobot
+from robot.status import Status, status_word
+
+ONE_PERCENT = FaultRates(flip=0.005, drop=0.0025, insert=0.0025, delay=0.002, delay_s=0.03)
+"""1% of bytes damaged in each direction (half bit flips, a quarter drops, a quarter
+inserted garbage), and one write in 500 stalls the line by 30 ms."""
+
+
+class FifoRobot:
+    """A robot reduced to its FIFO: accepts slow commands (capacity 8), carries out one every
+    three polls and records it, so the test sees what was carried out and in which order."""
+
+    def __init__(self, capacity: int = 8, work_polls: int = 3) -> None:
+        self.capacity = capacity
+        self.work_polls = work_polls
+        self.fifo: deque[c.Command] = deque()
+        self.accepted = 0
+        self.done: list[c.Command] = []
+        self.logged_on = False
+        self._busy = 0
+
+    def submit(self, cmd: c.Command) -> PoseReport | None:
+        if isinstance(cmd, c.Logon):
+            self.logged_on = True
+            return None
+        if not self.logged_on:
+            raise WrongMode(f"{cmd.mnemonic}: not logged on")
+        if cmd.slow:
+            if len(self.fifo) >= self.capacity:
+                raise FifoFull("FIFO full")
+            self.fifo.append(cmd)
+            self.accepted += 1
+        return None
+
+    def tick(self) -> None:
+        if self.fifo:
+            self._busy += 1
+            if self._busy >= self.work_polls:
+                self._busy = 0
+                self.done.append(self.fifo.popleft())
+
+    def report(self, code: str) -> PoseReport:
+        return PoseReport(float(len(self.done)), 0.0, 0.0, self.status())
+
+    def fifo_room(self) -> int:
+        return self.capacity - len(self.fifo)
+
+    def status(self) -> int:
+        flags = Status.LOGON if self.logged_on else Status(0)
+        if not self.fifo:
+            flags |= Status.IDLE
+        return status_word(flags, self.accepted)
+
+    def is_logged_on(self) -> bool:
+        return self.logged_on
+
+    def truth(self) -> None:
+        return None
+
+
+def fifo_line(seed: int, rates: FaultRates) -> tuple[FifoRobot, RobotServant, MemoryLine]:
+    robot = FifoRobot()
+    servant = RobotServant(robot, truth=False)
+
+    def poll(data: bytes) -> bytes:
+        out = servant.poll(data)
+        robot.tick()
+        return out
+
+    return robot, servant, MemoryLine(poll, np.random.default_rng(seed), rates)
+
+
+def master(line: MemoryLine, **config: float) -> MasterLink:
+    return MasterLink(line.name, LinkConfig(**config), port=line,  # type: ignore[arg-type]
+                      clock=line.clock, sleep=line.sleep)
+
+
+def test_ten_thousand_exchanges_at_one_percent_corruption_lose_and_double_nothing() -> None:
+    robot, servant, line = fifo_line(1, ONE_PERCENT)
+    link = master(line, attempts=8)
+    feeder = Feeder(link, max_batch=8)
+    link.command(c.Logon())
+    sent: list[c.Command] = []
+    i = 0
+    while link.stats.exchanges < 10_000:
+        while len(feeder.outbox) < 20:
+            cmd = [c.Go(float(i), 0.0, 0.0, 0.0), c.Spin(0.001 * i),
+                   c.Velocity(200.0 + i % 800)][i % 3]
+            feeder.outbox.append(cmd)
+            sent.append(cmd)
+            i += 1
+        feeder.step(refresh=True)
+        link.pose()
+    while feeder.outbox or feeder.unsettled:
+        feeder.step(refresh=True)
+        line.sleep(0.05)
+    while robot.fifo:
+        line.sleep(0.1)
+    faults = line.faults
+    stats = link.stats
+    print(f"exchanges={stats.exchanges} slow={len(sent)} resends={stats.resends} "
+          f"faults_seen={stats.faults} naks={stats.naks} lost_acks={stats.lost_acks} "
+          f"false_acks={stats.false_acks} injected: flips={faults.flips} drops={faults.drops} "
+          f"inserts={faults.inserts} stalls={faults.delays} of {faults.bytes} bytes; "
+          f"robot NAKed {servant.stats.rejected}, dropped {servant.stats.abandoned} half packets; "
+          f"virtual time {line.clock.t:.0f} s")
+    # the line really was bad, and the master really had to work
+    assert faults.flips + faults.drops + faults.inserts > 0.008 * faults.bytes
+    assert stats.resends > 500
+    assert sum(stats.faults.values()) > 500
+    # every command carried out exactly once, in order: nothing lost, nothing doubled
+    assert len(robot.done) == len(sent) == stats.delivered
+    assert [type(x) for x in robot.done] == [type(x) for x in sent]
+    # values: the paper's checksum is an 8-bit sum, blind to two damaged bytes whose changes
+    # cancel (a flip up and a flip down of the same bit, a drop and an equal inserted byte);
+    # at this noise about 1 command in 10,000 arrives with such a value (the report's figure)
+    altered = [(k, a, b) for k, (a, b) in enumerate(zip(sent, robot.done, strict=True))
+               if to_packet(a) != to_packet(b)]
+    print(f"altered values passed by the 8-bit sum: {len(altered)} of {len(sent)}: {altered}")
+    assert len(altered) <= len(sent) // 1000
+
+
+def test_a_full_fifo_is_refused_up_front_with_the_reason() -> None:
+    robot, _, line = fifo_line(2, FaultRates())
+    robot.work_polls = 10**9  # a robot that is stuck: its FIFO never drains
+    link = master(line)
+    link.command(c.Logon())
+    link.deliver([c.Spin(0.1)] * 8)
+    with pytest.raises(FifoFull, match="memory://robot: SPIN refused by the robot: FIFO full"):
+        link.deliver([c.Spin(0.1)])
+    assert len(robot.fifo) + len(robot.done) == 8
+
+
+def test_slow_commands_before_logon_are_refused_as_wrong_mode() -> None:
+    _, _, line = fifo_line(3, FaultRates())
+    link = master(line)
+    with pytest.raises(WrongMode, match="not logged on"):
+        link.command(c.Go(0.0, 0.0, 0.0, 0.0))
+
+
+def silent_line(answer: object, name: str) -> MemoryLine:
+    return MemoryLine(answer, np.random.default_rng(0), name=name)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("answer", "reason", "words"), [
+    (lambda data: b"", "no-echo", "GGET: no echo after 3 attempts"),
+    (lambda data: b"?" * len(data), "wrong-echo", "GGET: wrong echo after 3 attempts"),
+])
+def test_a_robot_that_never_answers_or_answers_the_wrong_byte_is_a_link_fault(
+        answer: object, reason: str, words: str) -> None:
+    line = silent_line(answer, "memory://broken")
+    link = master(line, attempts=3, echo_timeout_s=0.1, resync_s=0.1)
+    with pytest.raises(LinkFault, match=f"memory://broken: {words}") as info:
+        link.pose()
+    assert info.value.reason == reason
+    assert info.value.port == "memory://broken"
+    # the failure came within the link's own timeouts: 3 x (echo timeout + resync)
+    assert line.clock.t <= 3 * (0.1 + 0.1) + 0.1
+
+
+def test_a_robot_that_vanishes_mid_packet_is_a_closed_port() -> None:
+    robot = FifoRobot()
+    servant = RobotServant(robot, truth=False)
+    lines: list[MemoryLine] = []
+
+    def poll(data: bytes) -> bytes:
+        out = servant.poll(data)
+        if b"G" in data:  # the robot echoes GO, then its cable is pulled
+            lines[0].close()
+        return out
+
+    line = MemoryLine(poll, np.random.default_rng(0), name="memory://vanishing")
+    lines.append(line)
+    link = master(line)
+    link.command(c.Logon())
+    with pytest.raises(LinkFault, match="memory://vanishing: GO: port closed") as info:
+        link.command(c.Go(1000.0, 0.0, 0.0, 0.0))
+    assert info.value.reason == "port-closed"
+    assert robot.accepted == 0
+
+
+def test_a_reply_byte_lost_after_the_robot_accepted_does_not_double_the_command() -> None:
+    robot = FifoRobot()
+    servant = RobotServant(robot, truth=False)
+    eaten = []
+
+    def poll(data: bytes) -> bytes:
+        out = servant.poll(data)
+        if out == b"\x06" and robot.accepted == 1 and not eaten:
+            eaten.append(out)  # the first ACK for a slow command is lost on the way back
+            return b""
+        return out
+
+    line = MemoryLine(poll, np.random.default_rng(0))
+    link = master(line)
+    link.command(c.Logon())
+    link.command(c.Velocity(300.0))
+    assert eaten and robot.accepted == 1
+    assert link.stats.lost_acks == 1 and link.stats.resends == 0
+
+
+def test_a_robot_without_the_true_pose_query_reports_not_supported() -> None:
+    _, _, line = fifo_line(4, FaultRates())
+    link = master(line)
+    with pytest.raises(NotSupported, match=r"memory://robot: Y \(true pose\): not supported"):
+        link.truth()
+    assert link.pose().status_word & Status.IDLE
+
+
+def test_the_square_over_a_noisy_line_ends_where_the_in_process_robot_ends() -> None:
+    profile = load_profile("paper")
+    program = [c.Logon(), c.Go(1000.0, 0.0, 0.0, -200.0),
+               *[c.GoRel(0.0, 1000.0, math.pi / 2, -200.0)] * 3,
+               c.Stop(0.0, 0.0, -math.pi / 2)]
+    local = SimRobot(profile, np.random.default_rng([5, 1]))
+    for cmd in program:
+        local.submit(cmd)
+    local.run_until_idle()
+
+    emulator = Emulator(SimRobot(profile, np.random.default_rng([5, 1])))
+    line = MemoryLine(emulator.poll, np.random.default_rng(11), ONE_PERCENT)
+    link = master(line, attempts=8)
+    link.command(program[0])
+    link.deliver(program[1:])
+    while not emulator.sim.executive.is_idle:  # type: ignore[attr-defined]
+        line.sleep(0.5)
+    true_pose, est_pose, _ = link.truth()
+    assert true_pose == pytest.approx(local.true_pose, abs=1e-3)
+    assert est_pose == pytest.approx(local.estimated_pose, abs=1e-3)
+    assert emulator.ticks == round(local.time_s / profile.timing.control_period_s)
