@@ -428,11 +428,16 @@ class _Compiler:
         body = index + 1
         after = self.next_of[index] + 1
 
+        calls = self.st.gosub_stack
+
         def for_() -> int:
             start = start_fn()
             limit = end_fn()
             v[i] = start
-            for k in range(len(fors) - 1, -1, -1):  # re-entering a loop restarts it
+            # Re-entering a running loop restarts it; only this GOSUB level's loops count,
+            # so a recursive subroutine's loop does not end its caller's.
+            base = calls[-1][1] if calls else 0
+            for k in range(len(fors) - 1, base - 1, -1):
                 if fors[k][0] == index:
                     del fors[k:]
                     break
@@ -454,15 +459,21 @@ class _Compiler:
         body = head + 1
         nxt = index + 1
 
+        calls = self.st.gosub_stack
+
         def next_() -> int:
             if not fors or fors[-1][0] != head:
-                for k in range(len(fors) - 1, -1, -1):
+                base = calls[-1][1] if calls else 0
+                for k in range(len(fors) - 1, base - 1, -1):
                     if fors[k][0] == head:
                         del fors[k + 1:]  # inner loops left by GOTO end here
                         break
                 else:
                     raise Fault(f"NEXT {name} reached, but its FOR (line {head_stmt.span.line}) "
                                 "is not running (a jump into the loop?)")
+            elif calls and len(fors) <= calls[-1][1]:
+                raise Fault(f"NEXT {name} reached, but its FOR (line {head_stmt.span.line}) "
+                            "is not running in this subroutine")
             x = v[i] + 1
             if x > fors[-1][1]:
                 fors.pop()

@@ -406,7 +406,12 @@ def parse_program(source: str, filename: str) -> tuple[Program | None, list[Diag
     while parser.peek().kind is not Kind.EOF:
         first = parser.pos
         try:
-            label_tok, _, stmt = parser.line()
+            try:
+                label_tok, _, stmt = parser.line()
+            except RecursionError:  # a safety net: MAX_NESTING keeps well below the limit
+                head = tokens[first]
+                raise _LineError(Diagnostic(filename, head.line, head.col,
+                                            "expression is nested too deeply")) from None
         except _LineError as exc:
             diag = exc.diagnostic
             if diag.message:

@@ -175,6 +175,16 @@ def test_for_inside_a_subroutine_and_recursion_by_gosub():
     assert ev.state.gosub_stack == []
 
 
+def test_a_recursive_subroutine_with_a_loop_keeps_each_calls_loop():
+    # Each level has its own FOR K frame (the inner call does not end the caller's loop, so
+    # the caller's NEXT K still works); K itself is one global variable, so the deepest level
+    # leaves it at 3 and each caller's NEXT then ends its loop at once.
+    ev = final("D = 0\nC = 0\nGOSUB 10\nEND\n10 D = D + 1\nFOR K = 1 TO 2\nC = C + 1\n"
+               "IF D < 3 THEN GOSUB 10\nNEXT K\nD = D - 1\nRETURN\n")
+    assert (ev.state.variable("C"), ev.state.variable("K")) == (4, 5)
+    assert ev.state.for_stack == [] and ev.state.gosub_stack == []
+
+
 def test_return_ends_loops_begun_in_the_subroutine():
     ev = final("GOSUB 10\nEND\n10 FOR I = 1 TO 5\nIF I = 2 THEN RETURN\nNEXT\n")
     assert ev.state.variable("I") == 2
