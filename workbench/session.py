@@ -97,6 +97,12 @@ class Session:
         for hook in self.step_hooks:
             hook(self)
 
+    def resync_clock(self) -> None:
+        """Re-anchor realtime pacing so that ``now_s`` is the present wall-clock instant: after
+        a pause (the console's SIMULATION mode freezes the real session), or for a session that
+        starts at a later ``now_s``. Without it a paced session would rush to catch up."""
+        self._wall0 = time.monotonic() - self.now_s
+
     def wait_idle(self, robot_ids: Iterable[int] | None = None) -> None:
         """Advance time until the given robots (default: all) are idle."""
         ids = list(self.handles) if robot_ids is None else list(robot_ids)
