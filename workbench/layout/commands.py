@@ -129,7 +129,7 @@ def edit_from_tokens(tokens: list[Token]) -> Edit | None:
     shape = ""
     if verb == "add":
         if not args:
-            raise _error(head.col + len(head.text) + 1,
+            raise _error(head.col + len(head.text),
                          f"add what? ({', '.join(sorted(set(SHAPE_ALIASES.values())))})")
         shape = SHAPE_ALIASES.get(args[0].text.lower(), "")
         if not shape or args[0].quoted:
@@ -154,7 +154,7 @@ _ARITY = {
 
 
 def _check_arity(e: Edit, tokens: list[Token]) -> None:
-    end_col = tokens[-1].col + len(tokens[-1].text) + (2 if tokens[-1].quoted else 0) + 1
+    end_col = tokens[-1].col + len(tokens[-1].text) + (2 if tokens[-1].quoted else 0)
     what = f"{e.verb} {e.shape}".strip()
     if e.verb in SESSION_VERBS:
         if e.args:
