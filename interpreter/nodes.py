@@ -148,14 +148,14 @@ Simple = Command | Assign | Goto | Gosub | Return | End | If
 Statement = Simple | For | Next
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class Program:
     """A parsed, checked program.
 
     ``statements`` in source order (blank and comment-only lines hold none); ``labels`` maps
     each label to the index of the first statement at or after its line (``len(statements)``
     for a label after the last statement); ``loops`` maps the index of each FOR to the index
-    of its NEXT.
+    of its NEXT. Compared and hashed by identity (it holds dicts).
     """
 
     filename: str

@@ -31,4 +31,6 @@ class MachineState:
 
     def variable(self, name: str) -> int:
         """The value of variable ``name`` (a letter, either case)."""
+        if len(name) != 1 or not ("A" <= name.upper() <= "Z"):
+            raise ValueError(f"variables are the letters A..Z, not {name!r}")
         return self.variables[ord(name.upper()) - ord("A")]
