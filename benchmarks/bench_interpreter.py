@@ -89,17 +89,23 @@ def main(argv: list[str] | None = None) -> int:
     if n < 1 or m < 1 or n * m + 1000 > 32767:
         parser.error("need N, M >= 1 and N * M <= 31767 (every value must stay within int16)")
     count = statements(n, m)
-    ours_s, ours_vars = min(run_ours(n, m) for _ in range(args.repeat))
+    try:
+        from yabasi.Version import VERSION
+    except ImportError:
+        VERSION = None
+    # Interleaved, so that a change in the machine's load hits both alike.
+    ours_runs, peer_runs = [], []
+    for _ in range(args.repeat):
+        ours_runs.append(run_ours(n, m))
+        if VERSION is not None:
+            peer_runs.append(run_peer(n, m))
+    ours_s, ours_vars = min(ours_runs, key=lambda run: run[0])
     print(f"program: {count} statements ({n} x {m} inner iterations), best of {args.repeat}")
     print(f"robot language interpreter: {count / ours_s:12,.0f} statements/s")
-    try:
-        import yabasi  # noqa: F401
-    except ImportError:
+    if VERSION is None:
         print("peer yabasi 2.1 not installed (pip install yabasi==2.1): no comparison")
         return 0
-    from yabasi.Version import VERSION
-
-    peer_s, peer_vars = min(run_peer(n, m) for _ in range(args.repeat))
+    peer_s, peer_vars = min(peer_runs, key=lambda run: run[0])
     print(f"yabasi {VERSION} (peer):        {count / peer_s:12,.0f} statements/s")
     if peer_vars != ours_vars:
         print(f"results differ: ours {ours_vars}, peer {peer_vars}: comparison void")
