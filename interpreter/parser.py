@@ -241,6 +241,8 @@ class _Parser:
             if self.peek().kind is Kind.WORD and self.peek().text in KEYWORDS:
                 break
             args.append(self.expr(arg=True))
+        if self.peek().kind is Kind.ERROR:  # the bad character is the problem, not the count
+            raise self.check_error(self.peek(), "")
         if len(args) != len(names):
             word = "parameter" if len(names) == 1 else "parameters"
             raise self.error(tok, f"{tok.text} takes {len(names)} {word} "

@@ -46,6 +46,10 @@ def test_syntax_error_points_at_the_token():
     assert (line, col) == (1, 7) and msg == "unexpected character '$'"
 
 
+def test_a_bad_character_in_parameters_is_the_one_reported_problem():
+    assert where("LOGON 1\nGO 1 2 3 \u00e9\n") == (2, 10, "unexpected character '\u00e9'")
+
+
 def test_unknown_command():
     assert where("LOGON 1\n  PRINT 5\n") == (2, 3, "unknown command 'PRINT'")
 
