@@ -225,12 +225,12 @@ def cast_beam(
         # where w x d = d x p - d x a. 0 <= u <= 1 iff num (num - den) <= 0. A zero
         # denominator becomes nan (x / nan warns of nothing) and fails that test.
         den = prod[:r, :n_seg]
-        den[den == 0.0] = np.nan
+        np.putmask(den, den == 0.0, np.nan)
         num = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
         t_seg = t_all[:, :n_seg]
         np.divide(prod[r, :n_seg], den, out=t_seg)
         num *= num - den
-        t_seg[~(num <= 0.0)] = np.inf
+        np.putmask(t_seg, ~(num <= 0.0), np.inf)
     if n_all > n_seg:
         # b = d . (p - c), c0 = |p - c|^2 - r^2, entry at t = -b - sqrt(b^2 - c0); a miss
         # (b^2 < c0) takes sqrt(inf) and so t = -inf.
@@ -240,11 +240,11 @@ def cast_beam(
         b = prod[:r, 2 * n_seg :] + v[:r, 4:5]
         disc = b * b
         disc -= c0
-        disc[disc < 0.0] = np.inf
+        np.putmask(disc, disc < 0.0, np.inf)
         np.sqrt(disc, out=disc)
         disc += b
         np.negative(disc, out=t_all[:, n_seg:])
-    t_all[t_all < 0.0] = np.inf  # behind the sensor
+    np.putmask(t_all, t_all < 0.0, np.inf)  # behind the sensor
     k = int(t_all.argmin())
     t_best = float(t_all.flat[k])
     if not t_best <= max_range_mm:

@@ -212,8 +212,11 @@ def _log_to_rerun(layout, spawn: bool, rrd: Path | None) -> None:  # type: ignor
             rec.save(str(rrd))
         elif spawn:
             rec.spawn()
-        rec.send_blueprint(rrb.Blueprint(rrb.Spatial2DView(origin="/world", name="Layout"),
+        rec.send_blueprint(rrb.Blueprint(rrb.Spatial2DView(origin="/", name="Layout"),
                                          collapse_panels=True))
+        # Rerun's 2D views draw +y downwards (rerun issue #1387); flip the world so that +y
+        # points up as in the PNG and the paper's figures.
+        rec.log("world", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
         log_layout(rec, layout)
         rec.flush(timeout_sec=10.0)
     except Exception as exc:  # rerun raises plain exceptions for sink failures

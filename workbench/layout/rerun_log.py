@@ -5,6 +5,10 @@ polygon and rectangle outlines), ``pillars`` (Points2D with radii: filled discs,
 outlines in ``walls``), ``labels`` (Points2D with their text shown), ``poses`` (Arrows2D
 named by the pose, 20 cm long). Coordinates are multiplied by ``units_per_cm``: 10 (mm, the
 robot's internal unit, so the layout lines up with poses logged in mm) unless told otherwise.
+
+Rerun's 2D views draw +y downwards (rerun issue #1387, open in 0.41). ``show --rerun/--save``
+therefore logs ``Transform3D(scale=[1, -1, 1])`` at ``world`` and views from ``/``; a
+recorder that wants +y up must do the same (this function logs no transform).
 """
 
 from __future__ import annotations
@@ -14,8 +18,8 @@ from typing import Any
 
 from workbench.layout.model import Circle, Label, Layout, Polygon, Polyline, Pose, Rect, Segment
 
-WALL_COLOR = (40, 40, 40)
-PILLAR_COLOR = (110, 110, 110)
+WALL_COLOR = (215, 215, 215)  # light: the viewer's background is dark
+PILLAR_COLOR = (150, 150, 150)
 LABEL_COLOR = (200, 30, 30)
 POSE_COLOR = (30, 90, 210)
 
