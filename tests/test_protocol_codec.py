@@ -23,7 +23,8 @@ from robot import commands as c
 
 int16 = st.integers(wire.INT16_MIN, wire.INT16_MAX)
 int32 = st.integers(wire.INT32_MIN, wire.INT32_MAX)
-uint16 = st.integers(0, 0xFFFF)
+uint16 = st.integers(0, 0xFFFF).map(lambda v: v & ~codec.RESERVED_STATUS_BITS)
+"""Status words as robots send them: bits 6 and 7 clear."""
 
 
 @st.composite
@@ -230,6 +231,15 @@ def test_master_end_reports_wrong_echo_bad_reply_and_checksum() -> None:
     payload = bytearray(PoseReply("N", 1, 2, 3, 4).payload())
     payload[0] ^= 0x10
     master.receive_data(b"N" + bytes(payload))
+    master.next_event()
+    ev = master.next_event()
+    assert isinstance(ev, codec.Fault) and ev.reason == "checksum"
+
+
+def test_a_status_word_with_reserved_bits_set_is_a_damaged_reply() -> None:
+    master = codec.MasterEnd()
+    master.start(Query("W"))
+    master.receive_data(b"W" + RoomReply(3, 0x0184).payload())
     master.next_event()
     ev = master.next_event()
     assert isinstance(ev, codec.Fault) and ev.reason == "checksum"

@@ -1,0 +1,235 @@
+"""A robot behind a serial port (or any pyserial URL): the robot handle of docs/architecture.md
+over one :class:`protocol.link.MasterLink`.
+
+A worker thread per robot owns the link, so a slow or dead port never stalls the session or
+the other robots: it carries out fast commands handed to it by :meth:`SerialRobot.send_fast`
+(the caller waits for that one answer), feeds the robot's FIFO from the outbox as room
+appears (:class:`protocol.feeder.Feeder`: asks for the room, sends RUN batches, verifies by the
+accepted-command count, never loses or doubles a command), and polls the pose with GGET at
+``poll_hz`` (GET every ``path_every`` polls) for display. When the robot is seen idle it reads
+the full-precision true and estimated pose with the emulator's Y query, when the robot has one.
+After a link fault the robot is ERROR with the fault's message (what failed, which port).
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+import time
+from concurrent.futures import Future
+from concurrent.futures import TimeoutError as FutureTimeout
+
+from protocol.errors import LinkFault, NotSupported, ProtocolError
+from protocol.feeder import Feeder
+from protocol.link import LinkConfig, MasterLink
+from protocol.packets import RoomReply
+from robot.commands import Command
+from robot.errors import CommandRefused
+from robot.executive import PoseReport
+from robot.frames import Pose
+from robot.status import Status
+from workbench.robots import RobotState
+
+_NAN_POSE: Pose = (math.nan, math.nan, math.nan)
+
+
+class SerialRobot:
+    """One robot on one port. Build with :meth:`open` (opens the port) or from a link."""
+
+    kind = "serial"
+
+    def __init__(self, robot_id: int, link: MasterLink, *, poll_hz: float = 10.0,
+                 path_every: int = 5, max_batch: int = 16, feed_period_s: float = 0.01,
+                 answer_timeout_s: float = 30.0) -> None:
+        if poll_hz <= 0 or path_every < 1 or feed_period_s <= 0:
+            raise ValueError("poll_hz, path_every and feed_period_s must be positive")
+        self.robot_id = robot_id
+        self.link = link
+        self.poll_hz = poll_hz
+        self.path_every = path_every
+        self.feed_period_s = feed_period_s
+        self.answer_timeout_s = answer_timeout_s
+        self.feeder = Feeder(link, max_batch=max_batch)
+        self.outbox = self.feeder.outbox  # appended here, popped by the worker only
+        self._requests: queue.SimpleQueue[tuple[Command, Future[PoseReport | None]]] = (
+            queue.SimpleQueue())
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._estimated: Pose = _NAN_POSE
+        self._path: Pose = _NAN_POSE
+        self._true: Pose | None = None
+        self._status = 0
+        self._error: str | None = None
+        self._fault: Exception | None = None
+        self._changes = 0  # deliveries and fast commands so far
+        self._status_after = -1  # value of _changes when the last status word was read
+        self._idle = False
+        self._truth = True  # until the robot shows it has no Y query
+        self.polls = 0
+        self._thread = threading.Thread(target=self._run, name=f"robot-{robot_id}-link",
+                                        daemon=True)
+        self._thread.start()
+
+    @classmethod
+    def open(cls, robot_id: int, url: str, config: LinkConfig | None = None,
+             **options: float) -> SerialRobot:
+        """Open ``url`` (device path or pyserial URL); raises protocol.errors.PortError."""
+        return cls(robot_id, MasterLink(url, config), **options)  # type: ignore[arg-type]
+
+    # ------------------------------------------------------------------ handle interface
+
+    def send_fast(self, command: Command) -> PoseReport | None:
+        """Carry out a fast command now (waits for this one exchange, bounded by the link's
+        timeouts). Raises the robot's refusal (robot.errors.CommandRefused) or the LinkFault
+        that put the robot in ERROR."""
+        self._raise_fault()
+        future: Future[PoseReport | None] = Future()
+        self._requests.put((command, future))
+        try:
+            return future.result(timeout=self.answer_timeout_s)
+        except FutureTimeout:
+            raise LinkFault("no-reply", self.link.url,
+                            f"{command.mnemonic}: no answer within "
+                            f"{self.answer_timeout_s:g} s") from None
+
+    def queue_slow(self, command: Command) -> None:
+        """Append a slow command to the outbox; the worker feeds it to the robot's FIFO."""
+        self._raise_fault()
+        with self._lock:
+            self._idle = False
+        self.outbox.append(command)
+
+    def service(self, now_s: float) -> None:
+        """Nothing to do here: the worker thread runs the link. Never blocks."""
+
+    def is_idle(self) -> bool:
+        """Outbox empty, every command confirmed, and a status word read since the last one
+        says IDLE; also True once the robot is in ERROR (nothing more will happen)."""
+        with self._lock:
+            return self._idle or self._error is not None
+
+    def latest(self) -> RobotState:
+        """The last known state (estimated pose, path pose, status, true pose from the
+        emulator, error message)."""
+        with self._lock:
+            status = self._status | (int(Status.ERROR) if self._error else 0)
+            return RobotState(robot_id=self.robot_id, kind=self.kind,
+                              estimated=self._estimated, path=self._path,
+                              status_word=status, true=self._true, error=self._error,
+                              pending=len(self.outbox))
+
+    def close(self) -> None:
+        """Stop the worker and close the port."""
+        self._stop.set()
+        self._thread.join(timeout=10.0)
+        self.link.close()
+
+    # ------------------------------------------------------------------ worker
+
+    def _raise_fault(self) -> None:
+        if self._fault is not None:
+            raise self._fault
+
+    def _run(self) -> None:
+        next_poll = time.monotonic()
+        next_feed = next_poll
+        try:
+            while not self._stop.is_set():
+                self._serve_requests()
+                now = time.monotonic()
+                if (self.outbox or self.feeder.unsettled) and now >= next_feed:
+                    known = self.feeder.known
+                    delivered = self.feeder.step(refresh=known is None or known.room == 0)
+                    if delivered:
+                        self._changed()
+                    if self.feeder.known is not None:
+                        self._note_status(self.feeder.known)
+                    next_feed = now + (0.0 if delivered and self.outbox else self.feed_period_s)
+                if now >= next_poll:
+                    self._poll()
+                    next_poll = max(next_poll + 1.0 / self.poll_hz, now)
+                self._check_idle()
+                self._stop.wait(min(self.feed_period_s, max(0.0, next_poll - time.monotonic())))
+        except (ProtocolError, CommandRefused) as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: Exception) -> None:
+        with self._lock:
+            self._error = str(exc)
+            self._fault = exc
+        while True:
+            try:
+                _, future = self._requests.get_nowait()
+            except queue.Empty:
+                break
+            future.set_exception(exc)
+
+    def _changed(self) -> None:
+        with self._lock:
+            self._changes += 1
+            self._idle = False
+
+    def _serve_requests(self) -> None:
+        while True:
+            try:
+                command, future = self._requests.get_nowait()
+            except queue.Empty:
+                return
+            try:
+                report = self.link.command(command)
+            except CommandRefused as exc:
+                future.set_exception(exc)
+                continue
+            except ProtocolError as exc:
+                future.set_exception(exc)
+                raise
+            if report is not None:
+                self._note_report(report, frame="path" if command.mnemonic == "GET" else "ref")
+            else:
+                self._changed()
+            future.set_result(report)
+
+    def _note_status(self, state: RoomReply) -> None:
+        with self._lock:
+            self._status = state.status
+            self._status_after = self._changes
+
+    def _note_report(self, report: PoseReport, frame: str) -> None:
+        with self._lock:
+            pose = (report.x_mm, report.y_mm, report.theta_rad)
+            if frame == "path":
+                self._path = pose
+            else:
+                self._estimated = pose
+            self._status = report.status_word
+            self._status_after = self._changes
+
+    def _poll(self) -> None:
+        self.polls += 1
+        self._note_report(self.link.pose("reference"), "ref")
+        if self.polls % self.path_every == 1 or self.path_every == 1:
+            self._note_report(self.link.pose("path"), "path")
+
+    def _check_idle(self) -> None:
+        with self._lock:
+            ready = (not self._idle and not self.outbox and not self.feeder.unsettled
+                     and self._status_after == self._changes
+                     and bool(self._status & Status.IDLE))
+        if not ready:
+            return
+        self._note_report(self.link.pose("path"), "path")
+        true: Pose | None = None
+        estimated = None
+        if self._truth:
+            try:
+                true, estimated, status = self.link.truth()
+            except NotSupported:
+                self._truth = False
+        with self._lock:
+            if estimated is not None:
+                self._estimated = estimated
+                self._status = status
+            self._true = true
+            if self._status & Status.IDLE and not self.outbox:
+                self._idle = True
