@@ -219,18 +219,17 @@ def cast_beam(
     # prod rows 0..R-1: d x e | d x a | -d . c ; row R: w x e (w = a - p) in the segment
     # block; row R + 1: |p - c|^2 - r^2 - |p|^2 in the circle block.
     prod = v[:, :3] @ mat
-    t_all = np.empty((r, n_all))
+    t_all = np.full((r, n_all), np.inf)
     if n_seg:
         # Ray p + t d meets segment a + u e at t = (w x e)/(d x e), u = (w x d)/(d x e),
-        # where w x d = d x p - d x a. 0 <= u <= 1 iff num (num - den) <= 0. A zero
-        # denominator becomes nan (x / nan warns of nothing) and fails that test.
+        # where w x d = d x p - d x a. 0 <= u <= 1 iff num (num - den) <= 0. Parallel rays
+        # (den == 0) are not divided and keep t = inf.
         den = prod[:r, :n_seg]
-        np.putmask(den, den == 0.0, np.nan)
-        num = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
         t_seg = t_all[:, :n_seg]
-        np.divide(prod[r, :n_seg], den, out=t_seg)
+        np.divide(prod[r, :n_seg], den, out=t_seg, where=den != 0.0)
+        num = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
         num *= num - den
-        np.putmask(t_seg, ~(num <= 0.0), np.inf)
+        np.putmask(t_seg, num > 0.0, np.inf)
     if n_all > n_seg:
         # b = d . (p - c), c0 = |p - c|^2 - r^2, entry at t = -b - sqrt(b^2 - c0); a miss
         # (b^2 < c0) takes sqrt(inf) and so t = -inf.
