@@ -29,10 +29,11 @@ class Emulator:
     """One simulated robot behind the protocol. ``poll(data) -> bytes`` is one input poll:
     the servant acts on the bytes, then the robot advances one control period.
 
-    ``idle_ticks``: tick the robot also while it is idle (nothing queued, at rest). Off by
-    default: an idle tick moves nothing but would draw from the robot's random stream, so an
-    emulated robot would end elsewhere than an in-process one with the same seed (which the
-    session does not tick while waiting for commands).
+    ``idle_ticks``: tick the robot also while it is idle (nothing queued, at rest, in AUTO).
+    Off by default: an idle tick moves nothing but draws from the robot's random stream (slip
+    noise), so an emulated robot that ticked while waiting for its first command would end
+    elsewhere than an in-process one with the same seed, which a session does not tick before
+    it has commands. In MANUAL mode the robot always ticks (manual moves need no FIFO).
     """
 
     def __init__(self, sim: object, *, rx_timeout_polls: int = 5, truth: bool = True,
@@ -46,7 +47,8 @@ class Emulator:
     def poll(self, data: bytes) -> bytes:
         out = self.servant.poll(data)
         self.polls += 1
-        if self.idle_ticks or not self.sim.executive.is_idle:  # type: ignore[attr-defined]
+        ex = self.sim.executive  # type: ignore[attr-defined]
+        if self.idle_ticks or not ex.is_idle or ex.manual:
             self.sim.tick()  # type: ignore[attr-defined]
             self.ticks += 1
         return out

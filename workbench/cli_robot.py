@@ -47,6 +47,9 @@ def serve(
     baud: Annotated[int, typer.Option(help="Line speed the emulator paces bytes to.")] = 9600,
     poll_ms: Annotated[float, typer.Option(help="Input poll period (the robot's tick), ms.")
                        ] = 10.0,
+    idle_ticks: Annotated[bool, typer.Option(
+        "--idle-ticks", help="Tick the robot while idle too (draws from its random stream, "
+        "so the end pose no longer matches an in-process robot's).")] = False,
     no_truth: Annotated[bool, typer.Option(
         "--no-truth", help="Do not answer the true-pose query Y, like a real robot.")] = False,
 ) -> None:
@@ -66,7 +69,7 @@ def serve(
         raise fail("--id must be 1..255", 2)
     prof = load_profile(profile)
     sim = SimRobot(prof, robot_rng(seed, robot_id))
-    emulator = Emulator(sim, truth=not no_truth)
+    emulator = Emulator(sim, truth=not no_truth, idle_ticks=idle_ticks)
     stop = threading.Event()
 
     def _stop(signum: int, frame: object) -> None:

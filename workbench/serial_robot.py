@@ -96,9 +96,9 @@ class SerialRobot:
     def queue_slow(self, command: Command) -> None:
         """Append a slow command to the outbox; the worker feeds it to the robot's FIFO."""
         self._raise_fault()
-        with self._lock:
+        with self._lock:  # with the worker's idle check: never idle with a command queued
             self._idle = False
-        self.outbox.append(command)
+            self.outbox.append(command)
 
     def service(self, now_s: float) -> None:
         """Nothing to do here: the worker thread runs the link. Never blocks."""
@@ -107,7 +107,7 @@ class SerialRobot:
         """Outbox empty, every command confirmed, and a status word read since the last one
         says IDLE; also True once the robot is in ERROR (nothing more will happen)."""
         with self._lock:
-            return self._idle or self._error is not None
+            return (self._idle and not self.outbox) or self._error is not None
 
     def latest(self) -> RobotState:
         """The last known state (estimated pose, path pose, status, true pose from the
