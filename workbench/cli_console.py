@@ -1,0 +1,27 @@
+"""`workbench console`: the command viewport (docs/console.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from workbench.cli import app
+
+
+@app.command()
+def console(
+    robot: Annotated[list[str] | None, typer.Option(
+        "--robot", help="N=SPEC: robot N is 'sim' (default) or 'serial:URL'. Repeatable. "
+        "Without any, every robot a command names is simulated.")] = None,
+    profile: Annotated[str, typer.Option(help="Robot profile name or TOML path.")] = "ideal",
+    seed: Annotated[int, typer.Option(help="Seed of the simulated robots' randomness.")] = 0,
+    layout: Annotated[Path | None, typer.Option(
+        help="Workspace layout file (JSON) the sonar sees.")] = None,
+) -> None:
+    """Type commands to the robots (a prompt on a terminal; line by line from a script)."""
+    from workbench.console.frontend import run_console
+
+    code = run_console(robot or [], profile=profile, seed=seed, layout_path=layout)
+    raise typer.Exit(code)

@@ -1,0 +1,637 @@
+"""The console engine: one thread that owns the session, advances time and runs programs.
+
+Typed lines reach it as parsed items through a queue (:meth:`Engine.call`); it writes every
+reply and event through ``out`` (one line per call), so everything the user sees comes, in
+order, from this one thread. A running program is a lazy command stream the engine pulls from
+between steps: a slow command goes out when the robot's outbox has room, a fast command when
+its robot is idle (program order, paper 4.1.3); meanwhile typed HOLD, START, CANCEL and GET act
+at once.
+
+Clocks (docs/console.md, "How time advances"):
+
+- ``"manual"``: time advances only inside WAIT, as fast as the machine allows: scripted stdin
+  with simulated robots only, so a script gives the same replies every run.
+- ``"realtime"``: the engine steps continuously, paced to the wall clock: an interactive
+  terminal, or any serial robot.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from robot import commands as c
+from robot.commands import Command
+from robot.executive import PoseReport
+from robot.profile import RobotProfile
+from robot.status import Status
+from workbench.console import parser as p
+from workbench.console.errors import ConsoleError
+from workbench.console.simulation import simulated_copy
+from workbench.console.viewport import Snapshot, reply_line, status_line
+from workbench.robots import SimHandle
+from workbench.session import OUTBOX_HIGH_WATER, Session
+
+WAIT_LIMIT_S = 600.0
+"""WAIT without a time gives up after this much session time."""
+COMMANDS_PER_PULL = 1000
+"""Most commands one program may issue between two steps (a loop of GETs cannot hog)."""
+STILL_STEPS = 20
+"""Steps a serial robot's pose must stay unchanged to count as at rest (0.2 s)."""
+
+EXECUTION, SIMULATION, GRAPHIC = "EXECUTION", "SIMULATION", "GRAPHIC"
+
+Out = Callable[[str], None]
+
+
+@dataclass
+class Outcome:
+    """What a call did: ``ok`` False for an error; ``action`` asks the front end for more
+    (``"manual"``: a robot went to MANUAL, ``"exit"``); ``data`` goes with it."""
+
+    ok: bool = True
+    action: str | None = None
+    data: Any = None
+
+
+@dataclass
+class RunningProgram:
+    """A program the engine pulls commands from."""
+
+    number: int
+    name: str
+    stream: Iterator[tuple[int, Command]]
+    pending: tuple[int, Command] | None = None
+    robots: set[int] = field(default_factory=set)
+
+    @property
+    def label(self) -> str:
+        """``1 (square.rob)``."""
+        return f"{self.number} ({self.name})"
+
+
+@dataclass
+class Targets:
+    """Who commands go to: robots logged on at this console (most recent last), and the robot
+    most recently put in MANUAL mode."""
+
+    logged_on: list[int] = field(default_factory=list)
+    manual: int | None = None
+
+    def copy(self) -> Targets:
+        """An independent copy (saved on entering SIMULATION)."""
+        return Targets(list(self.logged_on), self.manual)
+
+    @property
+    def slow(self) -> int | None:
+        """The robot slow commands go to."""
+        return self.logged_on[-1] if self.logged_on else None
+
+
+@dataclass
+class _Request:
+    item: Any
+    done: threading.Event = field(default_factory=threading.Event)
+    outcome: Outcome | None = None
+
+
+@dataclass
+class _Saved:
+    session: Session
+    targets: Targets
+    program_count: int
+
+
+class _Interrupted(Exception):
+    pass
+
+
+class Engine:
+    """Owns ``session`` on its own thread (:meth:`start`); the front end only calls
+    :meth:`call`, :meth:`interrupt` and reads :attr:`snapshot`.
+
+    ``profile`` and ``seed`` make the simulated copies of serial robots in SIMULATION mode.
+    """
+
+    def __init__(self, session: Session, *, out: Out, clock: str, profile: RobotProfile,
+                 seed: int = 0) -> None:
+        if clock not in ("manual", "realtime"):
+            raise ValueError(f"clock must be 'manual' or 'realtime', got {clock!r}")
+        self.session = session
+        self.real = session
+        self.out = out
+        self.clock = clock
+        self.profile = profile
+        self.seed = seed
+        self.mode = EXECUTION
+        self.targets = Targets()
+        self.programs: list[RunningProgram] = []
+        self.program_count = 0
+        self.snapshot = self._snap()
+        session.max_s = math.inf
+        session.realtime = clock == "realtime"
+        self._saved: _Saved | None = None
+        self._requests: queue.SimpleQueue[_Request | None] = queue.SimpleQueue()
+        self._interrupt = threading.Event()
+        self._interrupt_done = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._flags: dict[int, int] = {}
+        self._placed: set[int] = set()  # robots that have the layout's obstacles
+        self._waiting = False
+        self._still: dict[int, tuple[tuple[float, float, float], int]] = {}
+        self._step_error: str | None = None
+        self._apply_layout(new_only=True)
+
+    # ------------------------------------------------------------------ front-end API
+
+    def start(self) -> None:
+        """Run the engine thread."""
+        self.session.resync_clock()
+        self._thread = threading.Thread(target=self._loop, name="console-engine", daemon=True)
+        self._thread.start()
+
+    def call(self, item: p.Item | tuple[str, Any]) -> Outcome:
+        """Carry out ``item`` on the engine thread and wait for it; its reply lines have been
+        written through ``out`` when this returns."""
+        request = _Request(item)
+        self._requests.put(request)
+        while True:
+            try:
+                if request.done.wait(0.1):
+                    break
+            except KeyboardInterrupt:
+                self.interrupt()
+                continue
+            if self._thread is None or not self._thread.is_alive():
+                return Outcome(False)
+        return request.outcome or Outcome(False)
+
+    def interrupt(self) -> None:
+        """Ctrl-C: stop running programs (CANCEL their robots) and any WAIT; returns once
+        the engine has done it."""
+        self._interrupt_done.clear()
+        self._interrupt.set()
+        self._requests.put(None)  # wake a blocked engine
+        self._interrupt_done.wait(5.0)
+
+    def stop(self) -> None:
+        """End the engine thread (the session stays open: the caller closes it)."""
+        self._stop.set()
+        self._requests.put(None)
+        if self._thread is not None:
+            self._thread.join(timeout=10.0)
+
+    # ------------------------------------------------------------------ the thread
+
+    def _loop(self) -> None:
+        while not self._stop.is_set():
+            self._check_interrupt()
+            if self.clock == "realtime":
+                try:
+                    request = self._requests.get_nowait()
+                except queue.Empty:
+                    self._tick()
+                    continue
+            else:
+                request = self._requests.get()
+            if request is not None:
+                self._serve(request)
+
+    def _serve(self, request: _Request) -> None:
+        try:
+            request.outcome = self._do(request.item)
+        except _Interrupted:
+            request.outcome = Outcome(False)
+        except ConsoleError as exc:
+            self.out(f"error: {exc}")
+            request.outcome = Outcome(False)
+        except Exception as exc:  # never a traceback: every failure is a message
+            self.out(f"error: {_message(exc)}")
+            request.outcome = Outcome(False)
+        try:
+            self._pull()
+            self._publish()
+        except Exception as exc:  # pragma: no cover - _pull reports its own failures
+            self.out(f"error: {_message(exc)}")
+        request.done.set()
+
+    def _check_interrupt(self) -> None:
+        if self._interrupt.is_set():
+            self._interrupt.clear()
+            self._break("interrupted (Ctrl-C)")
+            self._interrupt_done.set()
+            if self._waiting:
+                raise _Interrupted
+
+    def _tick(self) -> None:
+        """Pull programs, one step of time, then events and the snapshot."""
+        self._pull()
+        try:
+            self.session.step()
+            self._step_error = None
+        except Exception as exc:
+            text = _message(exc)
+            if text != self._step_error:
+                self.out(f"event: error: {text}")
+            self._step_error = text
+            if self.clock == "realtime":
+                time.sleep(self.session.period_s)
+        self._after_step()
+
+    def _after_step(self) -> None:
+        for rid, handle in self.session.handles.items():
+            state = handle.latest()
+            before = self._flags.get(rid, 0)
+            if state.status_word & Status.ERROR and not before & Status.ERROR:
+                self.out(f"event: robot {rid}: ERROR: {state.error or 'no message'}")
+            self._flags[rid] = state.status_word
+            pose, count = self._still.get(rid, (None, 0))
+            self._still[rid] = (state.estimated, count + 1 if pose == state.estimated else 0)
+        self._publish()
+
+    def _publish(self) -> None:
+        self.snapshot = self._snap()
+
+    def _snap(self) -> Snapshot:
+        return Snapshot(self.mode, self.session.now_s, self.targets.slow, self.targets.manual,
+                        tuple(prog.label for prog in self.programs),
+                        tuple(self.session.states().values()))
+
+    # ------------------------------------------------------------------ items
+
+    def _do(self, item: Any) -> Outcome:
+        if isinstance(item, p.RobotCommand):
+            return self._robot_command(item)
+        if isinstance(item, p.Run):
+            return self._run(item.path)
+        if isinstance(item, p.Wait):
+            return self._wait(item.seconds)
+        if isinstance(item, p.EnterSimulation):
+            return self._enter_simulation()
+        if isinstance(item, p.LeaveSimulation):
+            return self._leave_simulation()
+        if isinstance(item, p.Verb):
+            if item.name == "STATUS":
+                return self._status()
+            if item.name == "BREAK":
+                self._break("BREAK")
+                return Outcome()
+            if item.name == "EXIT":
+                return self._exit()
+        if isinstance(item, tuple):
+            kind, value = item
+            if kind == "enter-graphic":
+                return self._enter_graphic()
+            if kind == "leave-graphic":
+                return self._leave_graphic(*value)
+            if kind == "manual-key":
+                return self._manual_key(value)
+        raise ConsoleError(f"{type(item).__name__} is not handled here")  # pragma: no cover
+
+    def _robot_command(self, item: p.RobotCommand) -> Outcome:
+        command = item.command
+        if isinstance(command, c.ManualMove):
+            rid = self.targets.manual
+            if rid is None:
+                raise ConsoleError("no robot is in MANUAL mode: type MANUAL n first")
+        elif command.slow:
+            rid = self.targets.slow
+            if rid is None:
+                raise ConsoleError(f"{command.mnemonic} goes to the robot most recently logged "
+                                   "on, and none is: type LOGON n first")
+        else:
+            rid = item.robot_id
+        assert rid is not None
+        report = self._send(rid, command, who=f"robot {rid}")
+        if isinstance(command, c.Cancel):
+            for prog in [q for q in self.programs if rid in q.robots]:
+                self._end_program(prog, f"stopped (CANCEL {rid})")
+        if report is not None:
+            self.out(reply_line(rid, (report.x_mm, report.y_mm, report.theta_rad),
+                                report.status_word))
+        elif command.slow:
+            self.out(f"ok: queued for robot {rid}")
+        else:
+            self.out("ok")
+        if isinstance(command, c.Manual):
+            return Outcome(action="manual", data=rid)
+        return Outcome()
+
+    def _send(self, rid: int, command: Command, who: str) -> PoseReport | None:
+        """Send one command now (the caller has waited for whatever it must); refusals and
+        link faults become ConsoleError naming the robot."""
+        session = self.session
+        try:
+            handle = session.handle(rid)
+        except Exception as exc:
+            raise ConsoleError(_message(exc)) from None
+        if rid not in self._placed:
+            self._apply_layout(new_only=True)
+        if command.slow:
+            if not handle.latest().flags & Status.LOGON:
+                raise ConsoleError(f"{who}: {command.mnemonic} refused: robot {rid} is not "
+                                   f"logged on (LOGON {rid} first)")
+            outbox = getattr(handle, "outbox", None)
+            if outbox is not None and len(outbox) >= OUTBOX_HIGH_WATER:
+                raise ConsoleError(f"{who}: {len(outbox)} commands are already waiting for "
+                                   f"robot {rid}'s FIFO; WAIT, or CANCEL {rid}")
+        if isinstance(command, c.Cancel):
+            outbox = getattr(handle, "outbox", None)
+            if outbox is not None:
+                outbox.clear()  # the master-side part of the FIFO
+        try:
+            report = session.send(rid, command, in_program=False)
+        except Exception as exc:
+            raise ConsoleError(f"{who}: {_message(exc)}") from None
+        self._note_targets(rid, command)
+        return report
+
+    def _note_targets(self, rid: int, command: Command) -> None:
+        t = self.targets
+        if isinstance(command, c.Logon):
+            if rid in t.logged_on:
+                t.logged_on.remove(rid)
+            t.logged_on.append(rid)
+        elif isinstance(command, c.Logoff):
+            if rid in t.logged_on:
+                t.logged_on.remove(rid)
+            if t.manual == rid:
+                t.manual = None
+        elif isinstance(command, c.Manual):
+            t.manual = rid
+        elif isinstance(command, c.Auto) and t.manual == rid:
+            t.manual = None
+
+    def _status(self) -> Outcome:
+        snap = self._snap()
+        self.out(snap.lines()[0])
+        for state in snap.states:
+            self.out(status_line(state))
+        self.out("ok")
+        return Outcome()
+
+    # ------------------------------------------------------------------ programs
+
+    def _run(self, path: Path) -> Outcome:
+        from interpreter import ProgramError, format_all
+        from workbench.programs import load_program
+
+        try:
+            stream = load_program(path)
+        except ProgramError as exc:
+            for line in format_all(exc.diagnostics, exc.source).splitlines():
+                self.out(line)
+            n = len(exc.diagnostics)
+            raise ConsoleError(f"{path}: {n} error{'s' if n != 1 else ''}; nothing was run "
+                               f"(EDIT {path} to fix it)") from None
+        except Exception as exc:
+            raise ConsoleError(_message(exc)) from None
+        self.program_count += 1
+        prog = RunningProgram(self.program_count, path.name, stream)
+        self.programs.append(prog)
+        self.out(f"ok: program {prog.label} running")
+        return Outcome()
+
+    def _pull(self) -> None:
+        """Let every program issue what it can without time passing."""
+        for prog in list(self.programs):
+            self._pull_one(prog)
+
+    def _pull_one(self, prog: RunningProgram) -> None:
+        from interpreter import ProgramRuntimeError
+
+        session = self.session
+        for _ in range(COMMANDS_PER_PULL):
+            if prog.pending is None:
+                try:
+                    prog.pending = next(prog.stream)
+                except StopIteration:
+                    self._end_program(prog, "finished")
+                    return
+                except ProgramRuntimeError as exc:
+                    self._end_program(prog, f"stopped: {exc.diagnostic.headline()}")
+                    return
+                except Exception as exc:
+                    self._end_program(prog, f"stopped: {_message(exc)}")
+                    return
+            rid, command = prog.pending
+            handle = session.handles.get(rid)
+            if handle is not None:
+                if command.slow:
+                    outbox = getattr(handle, "outbox", None)
+                    if outbox is not None and len(outbox) >= OUTBOX_HIGH_WATER:
+                        return
+                elif not handle.is_idle():
+                    return
+            prog.robots.add(rid)
+            try:
+                report = self._send(rid, command, who=f"program {prog.label}: robot {rid}")
+            except ConsoleError as exc:
+                self._end_program(prog, f"stopped: {exc}")
+                return
+            prog.pending = None
+            if report is not None:
+                self.out(f"event: program {prog.number}: "
+                         + reply_line(rid, (report.x_mm, report.y_mm, report.theta_rad),
+                                      report.status_word))
+
+    def _end_program(self, prog: RunningProgram, how: str) -> None:
+        if prog in self.programs:
+            self.programs.remove(prog)
+            close = getattr(prog.stream, "close", None)
+            if close is not None:
+                close()
+            self.out(f"event: program {prog.label} {how}")
+            self._publish()
+
+    def _break(self, why: str) -> None:
+        """Stop every program and CANCEL the robots they commanded."""
+        if not self.programs:
+            self.out(f"ok: {why}: no program running (CANCEL n stops robot n)")
+            return
+        robots: set[int] = set()
+        for prog in list(self.programs):
+            robots |= prog.robots
+            self._end_program(prog, f"stopped ({why})")
+        for rid in sorted(robots):
+            try:
+                self._send(rid, c.Cancel(), who=f"robot {rid}")
+            except ConsoleError as exc:
+                self.out(f"error: {exc}")
+        done = ", ".join(str(r) for r in sorted(robots)) or "none"
+        self.out(f"ok: {why}: programs stopped, CANCEL sent to robot {done}")
+
+    # ------------------------------------------------------------------ time
+
+    def _wait(self, seconds: float | None) -> Outcome:
+        session = self.session
+        self._waiting = True
+        try:
+            if seconds is not None:
+                for _ in range(round(seconds / session.period_s)):
+                    self._check_interrupt()
+                    self._tick()
+                self._pull()
+                self.out(f"ok: t={session.now_s:.2f} s")
+                return Outcome()
+            start = session.now_s
+            self._tick()  # at least one period: a manual move just sent starts moving in it
+            while True:
+                self._check_interrupt()
+                self._pull()
+                paused = self._settled()
+                if paused is not None:
+                    break
+                if session.now_s - start >= WAIT_LIMIT_S:
+                    raise ConsoleError(
+                        f"WAIT gave up after {WAIT_LIMIT_S:g} s: {self._busy_text()} still "
+                        "busy; WAIT seconds waits a fixed time, BREAK stops programs")
+                self._tick()
+        finally:
+            self._waiting = False
+        extra = f" ({'; '.join(paused)})" if paused else ""
+        self.out(f"ok: t={session.now_s:.2f} s{extra}")
+        return Outcome()
+
+    def _settled(self) -> list[str] | None:
+        """None while something can still happen by itself; else the list of robots that
+        wait paused at rest (HOLD, MANUAL, ERROR)."""
+        paused = []
+        for rid, handle in sorted(self.session.handles.items()):
+            if handle.is_idle():
+                continue
+            state = handle.latest()
+            flags = state.flags
+            why = ("in ERROR" if flags & Status.ERROR else "on HOLD" if flags & Status.HOLD
+                   else "in MANUAL" if flags & Status.MANUAL else None)
+            if why is None or not self._at_rest(rid, handle):
+                return None
+            paused.append(f"robot {rid} {why}")
+        if paused and self.programs:
+            paused.append("programs wait: " + ", ".join(q.label for q in self.programs))
+        return paused
+
+    def _at_rest(self, rid: int, handle: Any) -> bool:
+        if isinstance(handle, SimHandle):
+            ex = handle.robot.executive
+            return ex.cmd_left_mm_s == 0.0 and ex.cmd_right_mm_s == 0.0
+        return self._still.get(rid, (None, 0))[1] >= STILL_STEPS
+
+    def _busy_text(self) -> str:
+        busy = [f"robot {rid}" for rid, h in sorted(self.session.handles.items())
+                if not h.is_idle()]
+        busy += [f"program {q.label}" for q in self.programs]
+        return ", ".join(busy) or "nothing"
+
+    # ------------------------------------------------------------------ modes
+
+    def _enter_simulation(self) -> Outcome:
+        if self.mode != EXECUTION:
+            raise ConsoleError(f"SIMULATION is entered from execution mode; this is {self.mode} "
+                               "mode")
+        if self.programs:
+            raise ConsoleError("a program is running ("
+                               + ", ".join(q.label for q in self.programs)
+                               + "): WAIT for it, or BREAK, before SIMULATION")
+        self._saved = _Saved(self.real, self.targets.copy(), self.program_count)
+        self.session = simulated_copy(self.real, self.profile, self.seed)
+        self.session.listeners.extend(self.real.listeners)
+        self.mode = SIMULATION
+        self._placed.clear()
+        self._apply_layout(new_only=True)
+        ids = ", ".join(str(r) for r in sorted(self.session.handles)) or "none"
+        self.out(f"ok: SIMULATION mode: simulated copies of robot {ids}; END SIMULATION "
+                 "restores the robots as they are now")
+        return Outcome()
+
+    def _leave_simulation(self) -> Outcome:
+        if self.mode != SIMULATION or self._saved is None:
+            raise ConsoleError("not in SIMULATION mode (type SIMULATION to enter it)")
+        for prog in list(self.programs):
+            self._end_program(prog, "stopped (END SIMULATION)")
+        self.session.close()
+        saved = self._saved
+        self.session, self.targets = saved.session, saved.targets
+        self._saved = None
+        self.mode = EXECUTION
+        self._flags.clear()
+        self._still.clear()
+        self._placed = set(self.session.handles)
+        self.session.resync_clock()
+        self.out("ok: execution mode: every robot restored to its state at SIMULATION")
+        return Outcome()
+
+    def _enter_graphic(self) -> Outcome:
+        if self.mode != EXECUTION:
+            raise ConsoleError(f"GRAPHIC is entered from execution mode; this is {self.mode} "
+                               "mode (END SIMULATION first)")
+        self.mode = GRAPHIC
+        return Outcome(data=self.session.layout)
+
+    def _leave_graphic(self, note: str, layout: Any) -> Outcome:
+        """Back to execution mode; ``layout`` (None: keep the one in use) goes into use."""
+        self.mode = EXECUTION
+        note = f"{note}; " if note else ""
+        if layout is not None:
+            self.session.layout = layout
+            self._apply_layout(new_only=False)
+            self.out(f"ok: {note}layout {layout.name!r} in use ({len(layout.items)} items)")
+        else:
+            self.out(f"ok: {note}the layout in use is unchanged")
+        return Outcome()
+
+    def _manual_key(self, direction: int) -> Outcome:
+        """A manual move from a key: no reply unless it is refused."""
+        rid = self.targets.manual
+        if rid is None:
+            raise ConsoleError("no robot is in MANUAL mode: type MANUAL n first")
+        self._send(rid, c.ManualMove(direction), who=f"robot {rid}")
+        return Outcome()
+
+    def _apply_layout(self, new_only: bool) -> None:
+        """Give the simulated robots (those new to the engine, or all) the sonar obstacles of
+        the layout in use."""
+        layout = self.session.layout
+        obstacles = layout.to_obstacles() if layout is not None and layout.items else None
+        for rid, handle in self.session.handles.items():
+            if new_only and rid in self._placed:
+                continue
+            if isinstance(handle, SimHandle):
+                handle.robot.obstacles = obstacles
+            self._placed.add(rid)
+
+    def _exit(self) -> Outcome:
+        for prog in list(self.programs):
+            self._end_program(prog, "stopped (EXIT)")
+        if self.mode == SIMULATION:
+            self._leave_simulation()
+        self.out("ok: bye")
+        self._stop.set()
+        return Outcome(action="exit")
+
+    def close(self) -> None:
+        """Stop the thread and close the real session's robots."""
+        self.stop()
+        self.real.close()
+
+
+def _message(exc: BaseException) -> str:
+    """An exception as one line for the user (domain errors carry their own message)."""
+    from interpreter.errors import InterpreterError
+    from protocol.errors import ProtocolError
+    from robot.errors import RobotError
+    from workbench.errors import WorkbenchError
+
+    text = str(exc) or type(exc).__name__
+    if isinstance(exc, WorkbenchError | RobotError | ProtocolError | InterpreterError):
+        return text
+    if isinstance(exc, OSError):
+        return f"{exc.strerror or text}" + (f": {exc.filename}" if exc.filename else "")
+    return f"internal error ({type(exc).__name__}: {text}); the session goes on"

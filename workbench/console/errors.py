@@ -1,0 +1,10 @@
+"""The console's exceptions: a typed line that can't be carried out; the message says why and
+what to type instead. The console prints them as ``error: ...`` and goes on."""
+
+from __future__ import annotations
+
+from workbench.errors import WorkbenchError
+
+
+class ConsoleError(WorkbenchError):
+    """A console line is wrong (unknown command, wrong parameters) or can't be done now."""

@@ -1,0 +1,275 @@
+"""One console line -> one :class:`Item` (a robot command, a mode command, a console verb).
+
+The words are the paper's (4.1.1, 4.1.2, 4.1.4, 4.1.5), case-blind, numbers in cm, degrees and
+mm/s: fast commands name their robot (``HOLD 1``, ``SET 1 0 0 0``), slow commands go to the
+robot most recently logged on (``GO 100 0 0 -20``). Console verbs of this workbench: ``WAIT
+[seconds]``, ``MOVE d``, ``STATUS``, ``BREAK``, ``KEYS``, ``HELP``, ``EXIT``. The full list is in
+docs/console.md and :data:`HELP`.
+
+Parsing is pure: it turns the line into values (raising :class:`ConsoleError` with a message
+that says what to type) and leaves acting on them to the engine.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from robot import commands as c
+from robot.commands import MANUAL_DIRECTIONS, Command
+from robot.errors import OutOfRange
+from workbench.console.errors import ConsoleError
+
+# parameter kinds: l = length in cm, a = angle in degrees, v = speed in mm/s
+FAST: dict[str, tuple[type[Command], str, str]] = {
+    "LOGON": (c.Logon, "", ""), "LOGOFF": (c.Logoff, "", ""),
+    "MANUAL": (c.Manual, "", ""), "AUTO": (c.Auto, "", ""),
+    "GET": (c.Get, "", ""), "GGET": (c.GGet, "", ""),
+    "SET": (c.SetPose, "lla", "x y theta"), "GSET": (c.GSetPose, "lla", "x y theta"),
+    "HOLD": (c.Hold, "", ""), "START": (c.Start, "", ""), "CANCEL": (c.Cancel, "", ""),
+}
+SLOW: dict[str, tuple[type[Command], str, str]] = {
+    "GO": (c.Go, "llal", "x y theta e"), "GOREL": (c.GoRel, "llal", "x y theta e"),
+    "STOP": (c.Stop, "lla", "x y theta"), "SPIN": (c.Spin, "a", "theta"),
+    "VELOCITY": (c.Velocity, "v", "v"),
+}
+CONSOLE_VERBS = ("RUN", "WAIT", "MOVE", "STATUS", "BREAK", "KEYS", "HELP", "EXIT", "QUIT",
+                 "SIMULATION", "END", "EDIT", "GRAPHIC")
+MOVE_NAMES = {name.replace(" ", "-"): d for d, name in MANUAL_DIRECTIONS.items()}
+WAIT_MAX_S = 86400.0
+"""Longest fixed WAIT (one day)."""
+
+_UNITS = {"l": "cm", "a": "deg", "v": "mm/s"}
+
+HELP = """\
+fast commands (act at once; n is the robot number):
+  LOGON n  LOGOFF n  MANUAL n  AUTO n  GET n  GGET n  HOLD n  START n  CANCEL n
+  SET n x y theta  GSET n x y theta          (cm, degrees)
+slow commands (queued in the FIFO of the robot most recently logged on):
+  GO x y theta e  GOREL x y theta e  STOP x y theta  SPIN theta  VELOCITY v (200..1000 mm/s)
+programs and modes:
+  RUN FILE                 run a robot-language program; the prompt stays free
+  SIMULATION               drive simulated copies; END SIMULATION restores the robots
+  EDIT FILE                edit a program with $VISUAL/$EDITOR, then check it
+  GRAPHIC FILE             edit the workspace layout (help there lists its commands)
+console:
+  WAIT                     let time pass until every robot is idle (or paused at rest)
+  WAIT seconds             let this much time pass
+  MOVE d                   manual move d = 1..8 (or forward, backward, spin-left, spin-right,
+                           forward-left, forward-right, backward-left, backward-right)
+                           to the robot in MANUAL mode
+  KEYS                     arrow keys drive the robot in MANUAL mode (terminal only)
+  STATUS                   every robot's status line
+  BREAK                    stop running programs and CANCEL their robots (as Ctrl-C)
+  HELP                     this list
+  EXIT                     leave the workbench (as Ctrl-D)"""
+
+
+@dataclass(frozen=True, slots=True)
+class RobotCommand:
+    """A locomotion command; ``robot_id`` None means the slow target (slow commands) or the
+    robot in MANUAL mode (manual moves)."""
+
+    robot_id: int | None
+    command: Command
+
+
+@dataclass(frozen=True, slots=True)
+class Run:
+    """RUN FILE."""
+
+    path: Path
+
+
+@dataclass(frozen=True, slots=True)
+class Wait:
+    """WAIT [seconds]: None waits for every robot idle or paused at rest."""
+
+    seconds: float | None
+
+
+@dataclass(frozen=True, slots=True)
+class EnterSimulation:
+    """SIMULATION."""
+
+
+@dataclass(frozen=True, slots=True)
+class LeaveSimulation:
+    """END SIMULATION (or EXIT SIMULATION)."""
+
+
+@dataclass(frozen=True, slots=True)
+class EditFile:
+    """EDIT FILE."""
+
+    path: Path
+
+
+@dataclass(frozen=True, slots=True)
+class GraphicFile:
+    """GRAPHIC FILE."""
+
+    path: Path
+
+
+@dataclass(frozen=True, slots=True)
+class Verb:
+    """A console verb without parameters: STATUS, BREAK, KEYS, HELP, EXIT."""
+
+    name: str
+
+
+Item = (RobotCommand | Run | Wait | EnterSimulation | LeaveSimulation | EditFile | GraphicFile
+        | Verb)
+
+
+def is_blank(line: str) -> bool:
+    """A line that is no command: empty, or a comment starting with ``#`` or ``'``."""
+    text = line.strip()
+    return not text or text[0] in "#'"
+
+
+def parse_line(line: str) -> Item:
+    """The item a console line asks for; :class:`ConsoleError` when it is wrong."""
+    words = line.split()
+    if not words:
+        raise ConsoleError("empty line")
+    name = words[0].upper()
+    args = words[1:]
+    if name in FAST:
+        return _fast(name, args)
+    if name in SLOW:
+        return _slow(name, args)
+    if name in ("RUN", "EDIT", "GRAPHIC"):
+        path = _file_argument(line, name)
+        return {"RUN": Run, "EDIT": EditFile, "GRAPHIC": GraphicFile}[name](path)
+    if name == "SIMULATION":
+        _no_args(name, args)
+        return EnterSimulation()
+    if name in ("END", "EXIT") and [a.upper() for a in args] == ["SIMULATION"]:
+        return LeaveSimulation()
+    if name == "END":
+        raise ConsoleError("END alone ends a program, not the console: type END SIMULATION to "
+                           "leave SIMULATION mode, or EXIT to leave the workbench")
+    if name == "WAIT":
+        return _wait(args)
+    if name == "MOVE":
+        return _move(args)
+    if name in ("STATUS", "BREAK", "KEYS", "HELP", "EXIT", "QUIT"):
+        _no_args(name, args)
+        return Verb("EXIT" if name == "QUIT" else name)
+    raise ConsoleError(_unknown(words[0]))
+
+
+def _unknown(word: str) -> str:
+    known = [*FAST, *SLOW, *CONSOLE_VERBS]
+    close = difflib.get_close_matches(word.upper(), known, n=1, cutoff=0.7)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    return f"unknown command {word!r}{hint}; type HELP for the list of commands"
+
+
+def _no_args(name: str, args: list[str]) -> None:
+    if args:
+        raise ConsoleError(f"{name} takes no parameters, got {' '.join(args)!r}")
+
+
+def _usage(name: str, names: str, robot: bool) -> str:
+    return " ".join(w for w in (name, "n" if robot else "", names) if w)
+
+
+def _robot_number(name: str, word: str, usage: str) -> int:
+    try:
+        rid = int(word)
+    except ValueError:
+        raise ConsoleError(f"{name}: {word!r} is not a robot number; type {usage}, "
+                           f"e.g. {name} 1") from None
+    if not 1 <= rid <= 255:
+        raise ConsoleError(f"{name}: robot number must be 1..255, got {rid}")
+    return rid
+
+
+def _values(name: str, kinds: str, names: str, words: list[str]) -> list[float]:
+    out = []
+    for word, kind, pname in zip(words, kinds, names.split(), strict=True):
+        try:
+            value = float(word)
+        except ValueError:
+            raise ConsoleError(f"{name}: {pname}={word!r} is not a number "
+                               f"({_UNITS[kind]})") from None
+        if not math.isfinite(value):
+            raise ConsoleError(f"{name}: {pname}={word} is not a finite number")
+        out.append(value * 10.0 if kind == "l" else math.radians(value) if kind == "a"
+                   else value)
+    return out
+
+
+def _build(name: str, cls: type[Command], values: list[float]) -> Command:
+    try:
+        return cls(*values)
+    except OutOfRange as exc:
+        raise ConsoleError(f"{name}: {exc}") from None
+
+
+def _fast(name: str, args: list[str]) -> RobotCommand:
+    cls, kinds, names = FAST[name]
+    usage = _usage(name, names, robot=True)
+    if len(args) != 1 + len(kinds):
+        need = f"{1 + len(kinds)} parameters" if kinds else "a robot number"
+        raise ConsoleError(f"{name} needs {need}: {usage}"
+                           + (" (cm, degrees)" if kinds else "") + f", got {len(args)}")
+    rid = _robot_number(name, args[0], usage)
+    return RobotCommand(rid, _build(name, cls, _values(name, kinds, names, args[1:])))
+
+
+def _slow(name: str, args: list[str]) -> RobotCommand:
+    cls, kinds, names = SLOW[name]
+    usage = _usage(name, names, robot=False)
+    if len(args) != len(kinds):
+        units = "mm/s" if kinds == "v" else "cm, degrees"
+        raise ConsoleError(f"{name} takes {len(kinds)} parameter{'s' if len(kinds) > 1 else ''}"
+                           f": {usage} ({units}), got {len(args)}; it goes to the robot most "
+                           "recently logged on")
+    return RobotCommand(None, _build(name, cls, _values(name, kinds, names, args)))
+
+
+def _file_argument(line: str, name: str) -> Path:
+    rest = line.strip()[len(name):].strip()
+    if len(rest) >= 2 and rest[0] == rest[-1] and rest[0] in "'\"":
+        rest = rest[1:-1]
+    if not rest:
+        raise ConsoleError(f"{name} needs a file name: {name} FILE")
+    return Path(rest).expanduser()
+
+
+def _wait(args: list[str]) -> Wait:
+    if not args:
+        return Wait(None)
+    if len(args) > 1:
+        raise ConsoleError("WAIT takes at most one parameter: WAIT or WAIT seconds")
+    try:
+        seconds = float(args[0])
+    except ValueError:
+        raise ConsoleError(f"WAIT: {args[0]!r} is not a number of seconds") from None
+    if not 0.0 <= seconds <= WAIT_MAX_S:
+        raise ConsoleError(f"WAIT: seconds must be 0..{WAIT_MAX_S:g}, got {args[0]}")
+    return Wait(seconds)
+
+
+def _move(args: list[str]) -> RobotCommand:
+    if len(args) != 1:
+        raise ConsoleError("MOVE needs one direction: MOVE 1..8 or MOVE forward|backward|"
+                           "spin-left|spin-right|forward-left|forward-right|backward-left|"
+                           "backward-right")
+    word = args[0].lower()
+    direction = MOVE_NAMES.get(word)
+    if direction is None:
+        try:
+            direction = int(word)
+        except ValueError:
+            direction = 0
+    if direction not in MANUAL_DIRECTIONS:
+        raise ConsoleError(f"MOVE: {args[0]!r} is not a manual move; use 1..8 or a direction "
+                           "name (HELP lists them)")
+    return RobotCommand(None, c.ManualMove(direction))
