@@ -1,0 +1,94 @@
+"""`workbench trial`: JSON shape, files written, the printed table, errors, the recording."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+MEASURES = {"mean", "std", "mae", "rms", "max", "ci95"}
+
+
+def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-c", "from workbench.cli import main; main()", *args],
+        capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+    )
+
+
+def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path):
+    done = workbench("trial", "all", "--n", "3", "--seed", "5", "--json", "--no-ablation",
+                     "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    report = json.loads(done.stdout)
+    assert list(report) == ["straight", "left-turn", "u-turn", "lane-change"]
+    for entry in report.values():
+        assert entry["n"] == 3
+        assert set(entry) == {"n", "x_e_cm", "y_e_cm", "theta_e_deg"}
+        for err in ("x_e_cm", "y_e_cm", "theta_e_deg"):
+            assert set(entry[err]) == MEASURES
+            lo, hi = entry[err]["ci95"]
+            assert lo <= entry[err]["mean"] <= hi
+            assert entry[err]["mae"] <= entry[err]["max"]
+    assert "runs" not in done.stderr  # no progress bar with --json
+
+
+def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path):
+    args = ("trial", "straight", "--n", "4", "--json", "--no-ablation", "--out", str(tmp_path))
+    a = json.loads(workbench(*args, "--seed", "7").stdout)
+    b = json.loads(workbench(*args, "--seed", "7").stdout)
+    c = json.loads(workbench(*args, "--seed", "8").stdout)
+    assert a == b and a != c
+
+
+def test_a_trial_prints_the_table_and_says_where_the_reports_are(tmp_path):
+    done = workbench("trial", "lane-change", "--n", "4", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    out = done.stdout
+    assert "lane-change" in out and "/1.8" in out and "/4" in out  # the paper's values
+    for name in ("trial-lane-change.md", "trial-lane-change.html", "trial-lane-change.csv",
+                 "trial-lane-change-endpoints.png", "trial-lane-change-trajectories.png",
+                 "trial-lane-change-errors.png"):
+        assert (tmp_path / name).is_file(), name
+        assert str(tmp_path / name) in out
+    assert (tmp_path / "trial-lane-change.png").exists() is False
+    assert "[#" not in done.stderr  # stdout is not a terminal: no progress bar
+    md = (tmp_path / "trial-lane-change.md").read_text()
+    assert "Ablation" in md and "| diameter |" in md and "1.8 " in md
+    assert (tmp_path / "trial-lane-change-endpoints.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_unknown_maneuver_is_one_line_on_stderr_and_exit_1(tmp_path):
+    done = workbench("trial", "zigzag", "--n", "2", "--out", str(tmp_path))
+    assert done.returncode == 1
+    assert done.stderr.strip().startswith("workbench: error: unknown maneuver 'zigzag'")
+    assert "Traceback" not in done.stderr
+
+
+def test_a_bad_profile_and_a_bad_robot_spec_are_reported_not_raised(tmp_path):
+    done = workbench("trial", "straight", "--n", "2", "--profile", "nope", "--out",
+                     str(tmp_path))
+    assert done.returncode == 1 and "unknown profile 'nope'" in done.stderr
+    done = workbench("trial", "straight", "--robot", "1=tcp", "--out", str(tmp_path))
+    assert done.returncode == 2 and "SPEC must be" in done.stderr
+
+
+def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path):
+    import pyarrow as pa
+    import rerun.chunk as rc
+
+    rrd = tmp_path / "t.rrd"
+    done = workbench("trial", "u-turn", "--n", "3", "--no-ablation", "--out", str(tmp_path),
+                     "--save", str(rrd))
+    assert done.returncode == 0, done.stderr
+    store = rc.RrdReader(str(rrd)).store()
+    paths = store.schema().entity_paths()
+    assert "/trials/u-turn/robots/1/true" in paths and "/errors/u-turn/x_e_cm" in paths
+    chunks = store.stream().filter(content="/errors/u-turn/x_e_cm").to_chunks()
+    tbl = pa.concat_tables([pa.Table.from_batches([c.to_record_batch()]) for c in chunks])
+    assert sorted(tbl.column("run").to_pylist()) == [0, 1, 2]
+    chunks = store.stream().filter(content="/trials/u-turn/robots/1/true").to_chunks()
+    tbl = pa.concat_tables([pa.Table.from_batches([c.to_record_batch()]) for c in chunks])
+    assert set(tbl.column("run").to_pylist()) == {0, 1, 2} and tbl.num_rows > 300

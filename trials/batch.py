@@ -1,0 +1,112 @@
+"""Many runs at once: a process pool over the machine's cores.
+
+Each run draws only from its own Generator (seeded by (seed, maneuver, run index)), so the
+results do not depend on how runs are split over workers or in which order they finish.
+Telemetry is kept only for the first ``record_first`` runs of each job (the runs whose
+trajectories are plotted or recorded); the rest run with ``record=False``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+
+from robot.profile import RobotProfile
+from trials.maneuvers import load_maneuver
+from trials.simrun import RunResult, run_sim
+
+Progress = Callable[[int, int], None]
+"""progress(runs_done, runs_total), called in the calling process."""
+
+SERIAL_BELOW = 16
+"""Jobs with fewer runs in all than this run in the calling process (no pool start-up)."""
+
+
+@dataclass(frozen=True)
+class Job:
+    """``n`` runs of one maneuver on one profile; ``label`` names the job in the results."""
+
+    label: str
+    profile: RobotProfile
+    maneuver: str
+    n: int
+    seed: int
+    record_first: int = 0
+
+
+def _run_chunk(job: Job, start: int, stop: int) -> tuple[str, list[RunResult]]:
+    maneuver = load_maneuver(job.maneuver)
+    return job.label, [run_sim(job.profile, maneuver, job.seed, i, record=i < job.record_first)
+                       for i in range(start, stop)]
+
+
+def default_workers() -> int:
+    """Worker processes: one per core the process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _chunks(jobs: Sequence[Job], workers: int) -> list[tuple[Job, int, int]]:
+    total = sum(j.n for j in jobs)
+    size = max(1, min(250, total // (workers * 6) or 1))
+    out = []
+    for job in jobs:
+        for start in range(0, job.n, size):
+            out.append((job, start, min(job.n, start + size)))
+    return out
+
+
+def make_pool(workers: int | None = None) -> ProcessPoolExecutor:
+    """A process pool to reuse over many :func:`run_jobs` calls (fork where available)."""
+    method = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
+    return ProcessPoolExecutor(max_workers=workers or default_workers(),
+                               mp_context=multiprocessing.get_context(method))
+
+
+def run_jobs(jobs: Sequence[Job], *, workers: int | None = None,
+             progress: Progress | None = None, pool: ProcessPoolExecutor | None = None
+             ) -> dict[str, list[RunResult]]:
+    """Run every job; results by job label, each list in run order. ``pool``: an executor
+    from :func:`make_pool` to use instead of starting one."""
+    labels = [j.label for j in jobs]
+    if len(set(labels)) != len(labels):
+        raise ValueError("job labels must be unique")
+    workers = default_workers() if workers is None else max(1, workers)
+    total = sum(j.n for j in jobs)
+    results: dict[str, list[RunResult]] = {j.label: [] for j in jobs}
+    done = 0
+    chunks = _chunks(jobs, workers)
+    if pool is None and (workers == 1 or total < SERIAL_BELOW):
+        for job, start, stop in chunks:
+            label, runs = _run_chunk(job, start, stop)
+            results[label].extend(runs)
+            done += len(runs)
+            if progress:
+                progress(done, total)
+        return results
+    for job in jobs:  # parse in the parent once: forked workers inherit the cache
+        load_maneuver(job.maneuver)
+    own = pool is None
+    executor = make_pool(workers) if pool is None else pool
+    try:
+        pending = {executor.submit(_run_chunk, job, start, stop)
+                   for job, start, stop in chunks}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                label, runs = fut.result()
+                results[label].extend(runs)
+                done += len(runs)
+                if progress:
+                    progress(done, total)
+    finally:
+        if own:
+            executor.shutdown(cancel_futures=True)
+    for runs in results.values():
+        runs.sort(key=lambda r: r.run)
+    return results

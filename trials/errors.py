@@ -1,0 +1,15 @@
+"""The trial package's domain errors; the CLI turns them into messages and exit codes."""
+
+from __future__ import annotations
+
+
+class TrialError(Exception):
+    """Base of every trial error."""
+
+
+class ManeuverError(TrialError):
+    """A maneuver is unknown or its files are broken (the message names file and key)."""
+
+
+class MeasurementError(TrialError):
+    """An end pose could not be measured (a typed measurement is malformed, no true pose)."""

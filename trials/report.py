@@ -1,0 +1,232 @@
+"""The accuracy reports of a trial set: a CSV of every run, a JSON summary, Markdown and HTML
+reports with the Table-2-style table beside the paper's values, the ablation, and PNG plots
+(trials.plotting): end points with error ellipses, trajectories over the path, error
+distributions. Plots can be drawn in a process pool, in parallel."""
+
+from __future__ import annotations
+
+import json
+import math
+from concurrent.futures import Executor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trials.ablation import SOURCES, findings
+from trials.document import Document, to_html, to_markdown
+from trials.maneuvers import load_maneuver
+from trials.paper import FACTOR, PAPER_ORDER, PAPER_TABLE2, cells, order_agrees, order_by
+from trials.stats import ERRORS, rounded
+from trials.trial import TrialSet
+
+LABEL = {"x_e_cm": "x_e (cm)", "y_e_cm": "y_e (cm)", "theta_e_deg": "θ_e (deg)"}
+TRAJECTORY_STRIDE = 5
+"""Plot every 5th tick (50 ms) of a trajectory."""
+
+
+def stem_for(spec: str) -> str:
+    """File name stem of the report of ``workbench trial SPEC``."""
+    return f"trial-{spec}"
+
+
+def plot_file(stem: str, maneuver: str, kind: str) -> str:
+    """File name of one maneuver's plot (``kind``: trajectories, errors) in report ``stem``."""
+    if stem == stem_for(maneuver):
+        return f"{stem}-{kind}.png"
+    return f"{stem}-{maneuver}-{kind}.png"
+
+
+def _f(v: float, digits: int = 3) -> str:
+    return "n/a" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
+
+
+# ---------------------------------------------------------------------- plots
+
+def _plot_endpoints(path: Path, x: np.ndarray, y: np.ndarray, theta: np.ndarray,
+                    groups: list[str], title: str) -> Path:
+    from trials.plotting import endpoint_scatter
+
+    return endpoint_scatter(path, x, y, target=(0.0, 0.0), by_group=groups, theta_deg=theta,
+                            title=title)
+
+
+def _plot_trajectories(path: Path, runs: list[np.ndarray], reference: list[np.ndarray],
+                       title: str) -> Path:
+    from trials.plotting import trajectories
+
+    return trajectories(path, runs, reference_path=reference, title=title)
+
+
+def _plot_errors(path: Path, errors: dict[str, np.ndarray], title: str) -> Path:
+    from trials.plotting import error_histograms
+
+    return error_histograms(path, errors, title=title,
+                            units={"x_e": "cm", "y_e": "cm", "θ_e": "°"})
+
+
+def plot_tasks(ts: TrialSet, out: Path, stem: str) -> list[tuple[Any, tuple[Any, ...]]]:
+    """(function, arguments) of every plot of the report; each returns the file it wrote."""
+    f = ts.frame
+    tasks: list[tuple[Any, tuple[Any, ...]]] = [(
+        _plot_endpoints,
+        (out / f"{stem}-endpoints.png", f["x_e_cm"].to_numpy(), f["y_e_cm"].to_numpy(),
+         f["theta_e_deg"].to_numpy(), f["maneuver"].tolist(),
+         f"End-point errors in the target frame, {ts.n} runs each (target at 0, 0)"))]
+    for name in ts.maneuvers:
+        m = load_maneuver(name)
+        runs = [np.column_stack((r.trace["true_x_mm"][::TRAJECTORY_STRIDE] / 10.0,
+                                 r.trace["true_y_mm"][::TRAJECTORY_STRIDE] / 10.0))
+                for r in ts.runs_of(name) if r.trace is not None]
+        ref = [np.array(line) for line in m.path_cm]
+        tasks.append((_plot_trajectories, (out / plot_file(stem, name, "trajectories"), runs, ref,
+                                           f"{m.title}: true trajectories of {len(runs)} runs")))
+        part = f[f["maneuver"] == name]
+        tasks.append((_plot_errors, (out / plot_file(stem, name, "errors"),
+                                     {"x_e": part["x_e_cm"].to_numpy(),
+                                      "y_e": part["y_e_cm"].to_numpy(),
+                                      "θ_e": part["theta_e_deg"].to_numpy()},
+                                     f"{m.title}: end-point errors, {len(part)} runs")))
+    return tasks
+
+
+def draw_plots(ts: TrialSet, out: Path, stem: str, pool: Executor | None = None
+               ) -> list[Path]:
+    """Draw every plot (in ``pool`` when given) and return the files."""
+    tasks = plot_tasks(ts, out, stem)
+    if pool is None:
+        return [fn(*args) for fn, args in tasks]
+    futures = [pool.submit(fn, *args) for fn, args in tasks]
+    return [fut.result() for fut in futures]
+
+
+# ---------------------------------------------------------------------- the document
+
+def _command_line(ts: TrialSet, spec: str) -> str:
+    extra = "" if ts.profile_name == "paper" else f" --profile {ts.profile_name}"
+    return f"workbench trial {spec} --n {ts.n} --seed {ts.seed}{extra}"
+
+
+def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
+    """The report's content (rendered to both Markdown and HTML)."""
+    names = ts.maneuvers
+    title = ("Accuracy trials of the four basic maneuvers" if len(names) > 1
+             else f"Accuracy trial: {load_maneuver(names[0]).title}")
+    doc = Document(title)
+    doc.p(f"Robot: {ts.robot}; profile `{ts.profile_name}`; {ts.n} runs per maneuver; seed "
+          f"{ts.seed}. Regenerate with `{_command_line(ts, spec)}`. Each run puts the robot "
+          "down at the start pose (with the profile's placement error), runs the maneuver's "
+          "program, waits for rest and measures the true end pose in the target's path frame: "
+          "x_e along the target heading, y_e to its left (cm), θ_e counter-clockwise (deg).")
+
+    doc.h(2, "Table 2 side by side (ours / paper)")
+    doc.p("As we read the paper, Table 2's means are of error magnitudes, so our mean "
+          "absolute error stands beside the paper's mean, and our sample standard deviation "
+          f"(ddof = 1) beside its σ. ✓: within a factor of {FACTOR:g} of the paper's value.")
+    header = ["maneuver", "mean |x_e| (cm)", "σ x_e (cm)", "mean |y_e| (cm)", "σ y_e (cm)",
+              "mean |θ_e| (deg)", "σ θ_e (deg)"]
+    by = {(c["maneuver"], c["error"], c["stat"]): c for c in cells(ts.summary)}
+    rows = []
+    for name in names:
+        row = [name]
+        for err in ERRORS:
+            s = ts.summary[name][err]
+            for stat, ours in (("mean", s["mae"]), ("std", s["std"])):
+                c = by.get((name, err, stat))
+                if c is None:
+                    row.append(_f(ours))
+                else:
+                    mark = "✓" if c["ok"] else "✗"
+                    row.append(f"{_f(ours)} / {c['paper']:g} {mark}")
+        rows.append(row)
+    doc.table(header, rows)
+    all_cells = cells(ts.summary)
+    if all_cells:
+        ok = sum(c["ok"] for c in all_cells)
+        doc.p(f"{ok} of {len(all_cells)} cells within a factor of {FACTOR:g}.")
+    agree = order_agrees(ts.summary)
+    if agree:
+        mine = order_by(ts.summary, "y_e_cm")
+        doc.p("Order of the maneuvers from smallest to largest error, paper: "
+              f"{' < '.join(PAPER_ORDER)} (the same in all six columns). Ours agrees in "
+              f"{sum(agree.values())} of 6 columns"
+              + ("" if all(agree.values()) else
+                 f" (disagrees in {', '.join(k for k, v in agree.items() if not v)})")
+              + f"; by mean |y_e|: {' < '.join(mine)}.")
+
+    doc.h(2, "All measures (signed errors)")
+    rows = []
+    for name in names:
+        for err in ERRORS:
+            s = ts.summary[name][err]
+            lo, hi = s["ci95"]
+            rows.append([f"{name} {LABEL[err]}", _f(s["mean"]), _f(s["std"]), _f(s["mae"]),
+                         _f(s["rms"]), _f(s["max"]), f"[{_f(lo)}, {_f(hi)}]"])
+    doc.table(["maneuver, error", "mean", "std", "mean |e|", "RMS", "max |e|",
+               "95% CI of the mean"], rows)
+
+    doc.h(2, "Plots")
+    doc.img(f"{stem}-endpoints.png", "end points with 1σ and 2σ error ellipses")
+    for name in names:
+        doc.img(plot_file(stem, name, "trajectories"), f"{name}: trajectories over the path")
+        doc.img(plot_file(stem, name, "errors"), f"{name}: error distributions")
+
+    if ts.ablation:
+        doc.h(2, "Ablation: one error source at a time")
+        doc.p(f"The same {ts.ablation_n} runs of each maneuver (same seeds and run indexes) "
+              "with only one error source of the profile switched on (`ErrorModel.only`; "
+              "whole pulses stay on in every row). Each cell: RMS of the signed error, and in "
+              "brackets that source's share of the sum of squared RMS over the sources.")
+        for name in names:
+            doc.h(3, load_maneuver(name).title)
+            totals = {err: sum(ts.ablation[s][name][err]["rms"] ** 2 for s in SOURCES)
+                      for err in ERRORS}
+            rows = []
+            for src in SOURCES:
+                row = [src]
+                for err in ERRORS:
+                    rms = ts.ablation[src][name][err]["rms"]
+                    share = rms**2 / totals[err] if totals[err] > 0 else math.nan
+                    row.append(f"{_f(rms)} ({_f(100 * share, 0)}%)")
+                rows.append(row)
+            rows.append(["all sources"] + [_f(ts.summary[name][err]["rms"]) for err in ERRORS])
+            doc.table(["source", "x_e RMS (cm)", "y_e RMS (cm)", "θ_e RMS (deg)"], rows)
+        doc.p("Sources that carry at least 20% of each error:")
+        doc.ul(findings(ts.ablation, names))
+
+    doc.h(2, "Files")
+    doc.ul([f"`{stem}.csv`: every run (errors, true and estimated end poses, seed, run index)",
+            f"`{stem}.json`: the statistics (the `--json` output)",
+            f"`{stem}.md`, `{stem}.html`: this report"])
+    return doc
+
+
+def summary_json(ts: TrialSet) -> dict[str, Any]:
+    """The ``--json`` object: maneuver -> {n, x_e_cm, y_e_cm, theta_e_deg}."""
+    return rounded(ts.summary, 4)
+
+
+def write_reports(ts: TrialSet, out: Path, spec: str, pool: Executor | None = None
+                  ) -> list[Path]:
+    """Write every file of the report into ``out`` (created); returns them, the Markdown
+    report first."""
+    out.mkdir(parents=True, exist_ok=True)
+    stem = stem_for(spec)
+    futures = None
+    if pool is not None:
+        futures = [pool.submit(fn, *args) for fn, args in plot_tasks(ts, out, stem)]
+    csv = out / f"{stem}.csv"
+    ts.frame.to_csv(csv, index=False, float_format="%.6f", lineterminator="\n")
+    js = out / f"{stem}.json"
+    js.write_text(json.dumps(summary_json(ts), indent=1) + "\n", encoding="utf-8")
+    doc = build_document(ts, spec, stem)
+    md = out / f"{stem}.md"
+    md.write_text(to_markdown(doc), encoding="utf-8")
+    page = out / f"{stem}.html"
+    page.write_text(to_html(doc), encoding="utf-8")
+    plots = ([f.result() for f in futures] if futures is not None
+             else draw_plots(ts, out, stem))
+    return [md, page, csv, js, *plots]
+
+
+__all__ = ["PAPER_TABLE2", "draw_plots", "stem_for", "summary_json", "write_reports"]

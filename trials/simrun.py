@@ -1,0 +1,75 @@
+"""One simulated run of a maneuver: put the robot down at the start pose (with the profile's
+placement error), carry out the program's command stream in program order, wait for rest, and
+measure the true end pose against the target."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from robot.commands import Command
+from robot.frames import Pose
+from robot.profile import RobotProfile
+from robot.sim import SimRobot
+from trials.errors import TrialError
+from trials.maneuvers import Maneuver
+from trials.measure import end_errors
+from trials.seeds import run_rng
+
+MAX_RUN_S = 120.0
+"""Simulated seconds a run may take before it counts as stuck."""
+
+TRACE_COLUMNS = ("time_s", "true_x_mm", "true_y_mm", "true_theta_rad", "est_x_mm",
+                 "est_y_mm", "cmd_left_mm_s", "cmd_right_mm_s")
+"""Telemetry columns kept from recorded runs (for plots and the Rerun recording)."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run: errors in cm and degrees, poses in mm and radians, ``trace`` (recorded runs
+    only) a dict of the :data:`TRACE_COLUMNS` arrays, one value per 10 ms tick."""
+
+    maneuver: str
+    run: int
+    seed: int
+    x_e_cm: float
+    y_e_cm: float
+    theta_e_deg: float
+    true_end: Pose
+    estimated_end: Pose
+    time_s: float
+    trace: dict[str, np.ndarray] | None = None
+
+
+def execute(robot: SimRobot, commands: Iterable[tuple[int, Command]],
+            max_s: float = MAX_RUN_S) -> None:
+    """Carry out a command stream on one simulated robot in program order: slow commands to
+    the FIFO (ticking while it is full), fast commands once the robot is idle; then wait for
+    rest. Raises TrialError when the robot does not come to rest within ``max_s``."""
+    for _, command in commands:
+        if command.slow:
+            while robot.executive.fifo.free <= 0:
+                robot.tick()
+        elif not robot.run_until_idle(max_s):
+            raise TrialError(f"the robot did not come to rest within {max_s:g} s")
+        robot.submit(command)
+    if not robot.run_until_idle(max_s):
+        raise TrialError(f"the robot did not come to rest within {max_s:g} s")
+
+
+def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int,
+            record: bool = False) -> RunResult:
+    """Run ``maneuver`` once on a simulated robot; the run's randomness comes from
+    (seed, maneuver, run index) and ``run_index`` is also the robot's wheel-wear run count."""
+    robot = SimRobot(profile, run_rng(seed, maneuver.name, run_index), maneuver.start_pose,
+                     run_index=run_index, record=record)
+    execute(robot, maneuver.commands)
+    x_e, y_e, t_e = end_errors(maneuver.target_pose, robot.true_pose)
+    trace = None
+    if record and robot.telemetry is not None:
+        cols = robot.telemetry.columns()
+        trace = {k: np.asarray(cols[k], dtype=np.float64) for k in TRACE_COLUMNS}
+    return RunResult(maneuver.name, run_index, seed, x_e, y_e, t_e, robot.true_pose,
+                     robot.estimated_pose, robot.time_s, trace)

@@ -1,0 +1,109 @@
+"""Statistics of repeated runs, as in paper Table 2 and a little more (pandas, imported lazily).
+
+For each maneuver and each error (x_e_cm, y_e_cm, theta_e_deg): the mean and the sample
+standard deviation (ddof=1) of the signed error, the mean absolute error, the RMS, the largest
+absolute error, and a 95% confidence interval for the mean (Student t, n - 1 degrees of
+freedom).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+from trials.simrun import RunResult
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+ERRORS: tuple[str, ...] = ("x_e_cm", "y_e_cm", "theta_e_deg")
+MEASURES: tuple[str, ...] = ("mean", "std", "mae", "rms", "max", "ci95")
+
+_T975 = (12.7062, 4.3027, 3.1824, 2.7764, 2.5706, 2.4469, 2.3646, 2.3060, 2.2622, 2.2281,
+         2.2010, 2.1788, 2.1604, 2.1448, 2.1314, 2.1199, 2.1098, 2.1009, 2.0930, 2.0860,
+         2.0796, 2.0739, 2.0687, 2.0639, 2.0595, 2.0555, 2.0518, 2.0484, 2.0452, 2.0423)
+
+
+def t_975(dof: int) -> float:
+    """The 97.5% quantile of Student's t with ``dof`` degrees of freedom (table to 30, then the
+    Cornish-Fisher expansion, within 1e-4)."""
+    if dof < 1:
+        return math.nan
+    if dof <= len(_T975):
+        return _T975[dof - 1]
+    z = 1.959964
+    return (z + (z**3 + z) / (4 * dof) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * dof**2)
+            + (3 * z**7 + 19 * z**5 + 17 * z**3 - 15 * z) / (384 * dof**3))
+
+
+def runs_frame(runs: Sequence[RunResult]) -> pd.DataFrame:
+    """One row per run: maneuver, run, seed, the three errors, true and estimated end poses
+    (cm, degrees) and the run's simulated time."""
+    import math as m
+
+    import pandas as pd
+
+    rows = []
+    for r in runs:
+        rows.append({
+            "maneuver": r.maneuver, "run": r.run, "seed": r.seed,
+            "x_e_cm": r.x_e_cm, "y_e_cm": r.y_e_cm, "theta_e_deg": r.theta_e_deg,
+            "true_x_cm": r.true_end[0] / 10.0, "true_y_cm": r.true_end[1] / 10.0,
+            "true_theta_deg": m.degrees(r.true_end[2]),
+            "est_x_cm": r.estimated_end[0] / 10.0, "est_y_cm": r.estimated_end[1] / 10.0,
+            "est_theta_deg": m.degrees(r.estimated_end[2]), "time_s": r.time_s,
+        })
+    return pd.DataFrame(rows, columns=[
+        "maneuver", "run", "seed", *ERRORS, "true_x_cm", "true_y_cm", "true_theta_deg",
+        "est_x_cm", "est_y_cm", "est_theta_deg", "time_s"])
+
+
+def describe(values: Any) -> dict[str, Any]:
+    """The measures of one error column (a pandas Series or array): floats, ci95 a
+    [low, high] pair; std and ci95 are NaN for fewer than two values."""
+    import pandas as pd
+
+    s = pd.Series(values, dtype="float64").dropna()
+    n = int(s.size)
+    if n == 0:
+        nan = math.nan
+        return {"mean": nan, "std": nan, "mae": nan, "rms": nan, "max": nan,
+                "ci95": [nan, nan]}
+    mean = float(s.mean())
+    std = float(s.std(ddof=1)) if n > 1 else math.nan
+    half = t_975(n - 1) * std / math.sqrt(n) if n > 1 else math.nan
+    return {
+        "mean": mean, "std": std, "mae": float(s.abs().mean()),
+        "rms": float(math.sqrt((s * s).mean())), "max": float(s.abs().max()),
+        "ci95": [mean - half, mean + half],
+    }
+
+
+def summarize(frame: pd.DataFrame, order: Sequence[str] | None = None) -> dict[str, Any]:
+    """``{maneuver: {"n": n, "x_e_cm": {measures}, "y_e_cm": ..., "theta_e_deg": ...}}`` in
+    ``order`` (default: first appearance in the frame)."""
+    names = list(order) if order is not None else list(dict.fromkeys(frame["maneuver"]))
+    out: dict[str, Any] = {}
+    for name in names:
+        part = frame[frame["maneuver"] == name]
+        entry: dict[str, Any] = {"n": len(part)}
+        for col in ERRORS:
+            entry[col] = describe(part[col])
+        out[name] = entry
+    return out
+
+
+def rounded(summary: dict[str, Any], digits: int = 4) -> dict[str, Any]:
+    """The summary with every float rounded (for JSON output); NaN becomes None."""
+
+    def r(v: Any) -> Any:
+        if isinstance(v, float):
+            return None if math.isnan(v) else round(v, digits) + 0.0
+        if isinstance(v, list):
+            return [r(x) for x in v]
+        if isinstance(v, dict):
+            return {k: r(x) for k, x in v.items()}
+        return v
+
+    return r(summary)

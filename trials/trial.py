@@ -1,0 +1,81 @@
+"""A trial set: n runs of each chosen maneuver on one profile, the statistics, and the
+ablation. This is the library behind ``workbench trial``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from robot.profile import RobotProfile
+from trials.ablation import SOURCES, ablation_jobs, ablation_label
+from trials.batch import Job, Progress, run_jobs
+from trials.simrun import RunResult
+from trials.stats import runs_frame, summarize
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+PLOTTED_RUNS = 100
+"""Runs per maneuver whose telemetry is kept for the trajectory plot (the first ones)."""
+ABLATION_MAX_N = 100
+"""Runs per (source, maneuver) in the ablation: the trial's n, at most this."""
+
+
+@dataclass
+class TrialSet:
+    """The outcome of one ``workbench trial``.
+
+    ``runs``: every run, maneuver by maneuver in run order (telemetry in ``trace`` for the
+    first ``record_first``); ``frame``: one row per run (trials.stats.runs_frame);
+    ``summary``: maneuver -> statistics; ``ablation``: error source -> maneuver -> statistics
+    (empty when not run); ``robot``: "sim" or the serial spec.
+    """
+
+    profile_name: str
+    seed: int
+    n: int
+    maneuvers: tuple[str, ...]
+    runs: list[RunResult]
+    frame: pd.DataFrame
+    summary: dict[str, Any]
+    ablation: dict[str, dict[str, Any]] = field(default_factory=dict)
+    ablation_n: int = 0
+    robot: str = "sim"
+
+    def runs_of(self, maneuver: str) -> list[RunResult]:
+        """The runs of one maneuver, in run order."""
+        return [r for r in self.runs if r.maneuver == maneuver]
+
+
+def summarize_runs(runs: Sequence[RunResult], maneuvers: Sequence[str]
+                   ) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """(frame, summary) of a list of runs."""
+    frame = runs_frame(runs)
+    return frame, summarize(frame, maneuvers)
+
+
+def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int, *,
+                  profile_name: str | None = None, ablation: bool = True,
+                  record_first: int = PLOTTED_RUNS, pool: ProcessPoolExecutor | None = None,
+                  workers: int | None = None, progress: Progress | None = None) -> TrialSet:
+    """Run ``n`` simulated runs of each maneuver (and the ablation), all in one batch over the
+    process pool, and summarize them."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    names = tuple(maneuvers)
+    jobs = [Job(name, profile, name, n, seed, record_first) for name in names]
+    abl_n = min(n, ABLATION_MAX_N) if ablation else 0
+    if ablation:
+        jobs += ablation_jobs(profile, names, abl_n, seed)
+    results = run_jobs(jobs, workers=workers, progress=progress, pool=pool)
+    runs = [r for name in names for r in results[name]]
+    frame, summary = summarize_runs(runs, names)
+    abl: dict[str, dict[str, Any]] = {}
+    if ablation:
+        for src in SOURCES:
+            part = [r for name in names for r in results[ablation_label(src, name)]]
+            abl[src] = summarize_runs(part, names)[1]
+    return TrialSet(profile_name or profile.name, seed, n, names, runs, frame, summary, abl,
+                    abl_n)
