@@ -99,6 +99,8 @@ class _Parser:
 
     # -- helpers -------------------------------------------------------------------------
     def peek(self, ahead: int = 0) -> Token:
+        if not ahead:
+            return self.toks[self.pos]  # pos never passes the final EOF token
         return self.toks[min(self.pos + ahead, len(self.toks) - 1)]
 
     def advance(self) -> Token:

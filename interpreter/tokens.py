@@ -108,41 +108,39 @@ def _tokenize_line(
 ) -> None:
     pos = 0
     end = len(text)
-    start_index = len(out)
     space = True
+    match = _TOKEN.match
     while pos < end:
-        m = _TOKEN.match(text, pos)
+        m = match(text, pos)
         if m is None:
             ch = text[pos]
             diagnostics.append(
                 Diagnostic(filename, line_no, pos + 1, f"unexpected character {describe_char(ch)}")
             )
             out.append(Token(Kind.ERROR, ch, line_no, pos + 1, space_before=space))
-            break
+            return
         kind = m.lastgroup
-        lexeme = m.group()
         col = pos + 1
         pos = m.end()
         if kind == "ws":
             space = True
             continue
         if kind == "comment":
-            break
+            return
+        lexeme = m.group()
+        # White space, a comment or the line's end right after the token.
+        after = pos >= end or text[pos] in _AFTER
         if kind == "num":
             value = int(lexeme) if len(lexeme) <= MAX_NUMBER_DIGITS else None
-            out.append(Token(Kind.NUM, lexeme, line_no, col, value, space_before=space))
+            out.append(Token(Kind.NUM, lexeme, line_no, col, value, space, after))
         elif kind == "word":
             upper = lexeme.upper()
             if upper == "REM":
-                break
-            out.append(Token(Kind.WORD, upper, line_no, col, space_before=space))
+                return
+            out.append(Token(Kind.WORD, upper, line_no, col, None, space, after))
         else:
-            out.append(Token(Kind.OP, lexeme, line_no, col, space_before=space))
+            out.append(Token(Kind.OP, lexeme, line_no, col, None, space, after))
         space = False
-    # Mark which tokens have white space (or the line end) right after them.
-    for i in range(start_index, len(out)):
-        nxt = out[i + 1] if i + 1 < len(out) else None
-        tok = out[i]
-        after = nxt is None or nxt.space_before
-        if after:
-            out[i] = Token(tok.kind, tok.text, tok.line, tok.col, tok.value, tok.space_before, True)
+
+
+_AFTER = frozenset(" \t\f\v\r'")
