@@ -92,3 +92,23 @@ def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path):
     chunks = store.stream().filter(content="/trials/u-turn/robots/1/true").to_chunks()
     tbl = pa.concat_tables([pa.Table.from_batches([c.to_record_batch()]) for c in chunks])
     assert set(tbl.column("run").to_pylist()) == {0, 1, 2} and tbl.num_rows > 300
+
+
+def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_path):
+    serve = subprocess.Popen(
+        [sys.executable, "-c", "from workbench.cli import main; main()", "robot", "serve",
+         "--tcp", "127.0.0.1:0", "--profile", "ideal", "--baud", "115200"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = serve.stdout.readline().strip()
+        assert url.startswith("socket://")
+        done = workbench("trial", "straight", "--n", "1", "--robot", f"1=serial:{url}",
+                         "--json", "--out", str(tmp_path), timeout=90)
+    finally:
+        serve.terminate()
+        serve.wait(timeout=10)
+    assert done.returncode == 0, done.stderr
+    entry = json.loads(done.stdout)["straight"]
+    assert entry["n"] == 1  # no prompt was needed: the emulator told its true pose
+    assert abs(entry["x_e_cm"]["mean"]) < 0.3 and abs(entry["y_e_cm"]["mean"]) < 0.3
+    assert (tmp_path / "trial-straight.csv").is_file()
