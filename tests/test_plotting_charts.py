@@ -6,9 +6,12 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from trials.plotting import (
     PlotDataError,
+    PlotError,
     PlotWriteError,
     endpoint_scatter,
     error_histograms,
@@ -80,7 +83,7 @@ def test_endpoint_scatter_leaves_out_nan_points_and_says_how_many(tmp_path):
     x = np.array([1.0, np.nan, 2.0, 3.0, 2.5])
     y = np.array([1.0, 2.0, np.inf, 3.0, 1.0])
     out = endpoint_scatter(tmp_path / "e.svg", x, y)
-    assert "end points (n=3, 2 NaN left out)" in _svg_texts(out)
+    assert "end points (n=3, 2 NaN/inf left out)" in _svg_texts(out)
 
 
 @pytest.mark.parametrize(
@@ -238,3 +241,32 @@ def test_an_unwritable_path_is_a_plot_write_error(tmp_path):
     blocker.write_text("not a folder")
     with pytest.raises(PlotWriteError, match="cannot write"):
         endpoint_scatter(blocker / "e.png", [1.0], [1.0])
+
+
+# -- any numbers at all ----------------------------------------------------------------------
+@settings(
+    max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    values=st.lists(
+        st.tuples(
+            st.floats(allow_nan=True, allow_infinity=True, width=64),
+            st.floats(allow_nan=True, allow_infinity=True, width=64),
+        ),
+        max_size=12,
+    )
+)
+def test_any_floats_give_a_plot_or_a_plot_error_never_a_numpy_traceback(tmp_path, values):
+    x = np.array([v[0] for v in values], dtype=float)
+    y = np.array([v[1] for v in values], dtype=float)
+    for make in (
+        lambda: endpoint_scatter(tmp_path / "e.png", x, y, theta_deg=x),
+        lambda: trajectories(tmp_path / "t.png", [(x, y)], reference_path=[(y, x)]),
+        lambda: error_histograms(tmp_path / "h.png", {"x_e": x, "theta_e": y}),
+    ):
+        try:
+            out = make()
+        except PlotError as exc:
+            assert str(exc)  # a message, from our own tree
+        else:
+            assert decode_png(out.read_bytes()).ndim == 3

@@ -23,7 +23,22 @@ def as_1d(values: object, name: str, where: str) -> np.ndarray:
         arr = arr.reshape(1)
     if arr.ndim != 1:
         raise PlotDataError(f"{where}: {name} must be 1-D, got shape {arr.shape}")
+    check_magnitude(arr, name, where)
     return arr
+
+
+#: Largest magnitude a plotted value may have; beyond it pixel arithmetic loses all precision.
+MAX_MAGNITUDE = 1e15
+
+
+def check_magnitude(arr: np.ndarray, name: str, where: str) -> None:
+    """PlotDataError if a finite value of ``arr`` exceeds ``MAX_MAGNITUDE`` in magnitude."""
+    finite = arr[np.isfinite(arr)]
+    if finite.size and np.abs(finite).max() > MAX_MAGNITUDE:
+        worst = float(finite[np.argmax(np.abs(finite))])
+        raise PlotDataError(
+            f"{where}: {name} holds {worst:g}; values beyond ±{MAX_MAGNITUDE:g} cannot be plotted"
+        )
 
 
 def same_length(where: str, **arrays: np.ndarray) -> int:
@@ -50,6 +65,7 @@ def as_xy(item: object, name: str, where: str) -> tuple[np.ndarray, np.ndarray]:
     except (TypeError, ValueError):
         raise PlotDataError(f"{where}: {name} must be numbers, got {_describe(item)}") from None
     if arr.ndim == 2 and arr.shape[1] == 2:
+        check_magnitude(arr.ravel(), name, where)
         return arr[:, 0].copy(), arr[:, 1].copy()
     if arr.ndim == 1 and arr.size == 0:
         return arr.copy(), arr.copy()

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trials.plotting.arrays import as_1d, same_length
+from trials.plotting.arrays import MAX_MAGNITUDE, as_1d, same_length
 from trials.plotting.artists import (
     DASHES,
     MARKERS,
@@ -129,6 +129,8 @@ class Axes:
         lo, hi = float(lo), float(hi)
         if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
             raise PlotArgumentError(f"{where}: need finite lo < hi, got ({lo}, {hi})")
+        if max(abs(lo), abs(hi)) > MAX_MAGNITUDE or hi - lo < 1e-12 * max(abs(lo), abs(hi)):
+            raise PlotArgumentError(f"{where}: ({lo:g}, {hi:g}) is beyond what can be drawn")
         return lo, hi
 
     def _color(self, color: ColorLike) -> RGB:

@@ -95,7 +95,9 @@ def endpoint_scatter(
                 zorder=4.0,
             )
         dropped = int(sel.sum() - ok.sum())
-        label = f"{group} (n={int(ok.sum())}" + (f", {dropped} NaN left out)" if dropped else ")")
+        label = f"{group} (n={int(ok.sum())}" + (
+            f", {dropped} NaN/inf left out)" if dropped else ")"
+        )
         if ok.any():
             ax.scatter(
                 x[ok], y[ok], color=palette_color(i), size_px=7, edgecolor="white", label=label
@@ -275,7 +277,7 @@ def _error_panel(ax: Axes, name: str, values: np.ndarray, unit: str) -> None:
     sep = "" if unit == "°" else " "
     v = values[np.isfinite(values)]
     dropped = values.size - v.size
-    note = f"n = {v.size}" + (f" + {dropped} NaN" if dropped else "")
+    note = f"n = {v.size}" + (f" + {dropped} NaN/inf" if dropped else "")
     ax.set_title(f"{name}  ({note})").set_xlabel(f"{name} ({unit})").set_ylabel("runs")
     if v.size == 0:
         _no_data(ax, "no finite values")

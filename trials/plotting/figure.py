@@ -61,15 +61,23 @@ class Figure:
         """
         from trials.plotting.layout import layout
 
-        return layout(
-            self.axes, self.nrows, self.ncols, self.width_px, self.height_px, self.title, self.style
-        )
+        with _quiet_numbers():
+            return layout(
+                self.axes,
+                self.nrows,
+                self.ncols,
+                self.width_px,
+                self.height_px,
+                self.title,
+                self.style,
+            )
 
     def render_rgb(self) -> np.ndarray:
         """The figure rasterised: uint8 array of shape (height_px, width_px, 3)."""
         from trials.plotting.render_png import render_rgb
 
-        return render_rgb(self)
+        with _quiet_numbers():
+            return render_rgb(self)
 
     def to_png(self) -> bytes:
         """PNG file bytes (8-bit RGB)."""
@@ -81,7 +89,8 @@ class Figure:
         """SVG document text."""
         from trials.plotting.render_svg import render_svg
 
-        return render_svg(self)
+        with _quiet_numbers():
+            return render_svg(self)
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write ``path`` (.png or .svg, by suffix; parent folders are made) and return it."""
@@ -98,3 +107,8 @@ class Figure:
         except OSError as exc:
             raise PlotWriteError(f"figure: cannot write {out}: {exc.strerror or exc}") from None
         return out
+
+
+def _quiet_numbers() -> np.errstate:
+    """Inf/NaN in the data are masked out where drawn; numpy need not warn on the way there."""
+    return np.errstate(invalid="ignore", over="ignore", divide="ignore")

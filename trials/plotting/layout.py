@@ -134,6 +134,8 @@ def _crowding(ax: Axes, panel: Panel, rect: Rect) -> float:
     for art in ax.artists:
         if isinstance(art, Line | Scatter):
             px, py = panel.px(art.x), panel.py(art.y)
+            if isinstance(art, Line):
+                px, py = _densify(px, py, 6.0)
             inside = (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
             total += float(inside.sum()) / max(1, art.x.size) * 100.0
         elif isinstance(art, Bars):
@@ -153,6 +155,19 @@ def _crowding(ax: Axes, panel: Panel, rect: Rect) -> float:
     return total
 
 
+def _densify(px: np.ndarray, py: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points along a polyline no more than about ``step`` px apart (NaN gaps stay gaps)."""
+    if px.size < 2:
+        return px, py
+    seg = np.hypot(np.diff(px), np.diff(py))
+    k = np.where(np.isfinite(seg), np.clip(np.ceil(seg / step), 1, 1000), 1).astype(int)
+    idx = np.repeat(np.arange(seg.size), k)
+    t = (np.arange(idx.size) - np.repeat(np.cumsum(k) - k, k)) / k[idx]
+    x = px[idx] + (px[idx + 1] - px[idx]) * t
+    y = py[idx] + (py[idx + 1] - py[idx]) * t
+    return np.append(x, px[-1]), np.append(y, py[-1])
+
+
 def _place_legend(ax: Axes, panel: Panel, style: Style) -> LegendBox | None:
     entries = legend_entries(ax)
     if ax.legend_place is None or not entries:
@@ -169,10 +184,20 @@ def _place_legend(ax: Axes, panel: Panel, style: Style) -> LegendBox | None:
     if ax.legend_place == "outside":
         lx, ly = x1 + 14, y0
     elif ax.legend_place == "best":
+        cx, cy = 0.5 * (x0 + x1 - w), 0.5 * (y0 + y1 - h)
+        corners |= {  # after the four corners: edge middles and the centre, for loops
+            "upper center": (cx, y0 + m),
+            "lower center": (cx, y1 - m - h),
+            "center left": (x0 + m, cy),
+            "center right": (x1 - m - w, cy),
+            "center": (cx, cy),
+        }
         scores = {
             k: _crowding(ax, panel, (cx, cy, cx + w, cy + h)) for k, (cx, cy) in corners.items()
         }
-        lx, ly = corners[min(corners, key=lambda k: (scores[k], list(corners).index(k)))]
+        order = list(corners)  # corners first; others pay 1 % of an artist's points
+        best = min(order, key=lambda k: (scores[k] + (order.index(k) >= 4), order.index(k)))
+        lx, ly = corners[best]
     else:
         lx, ly = corners[ax.legend_place]
     return LegendBox((lx, ly, lx + w, ly + h), entries, row, 30.0)

@@ -127,12 +127,14 @@ class Canvas:
         clip: ClipRect | None = None,
     ) -> None:
         """Markers of diameter ``size_px`` centred at pixel points (cx[i], cy[i])."""
+        x0, y0, x1, y1 = self._clip(clip)
+        r = 0.5 * size_px
+        reach = r + edge_px + 2
         ok = np.isfinite(cx) & np.isfinite(cy)
+        ok &= (cx > x0 - reach) & (cx < x1 + reach) & (cy > y0 - reach) & (cy < y1 + reach)
         cx, cy = np.asarray(cx, float)[ok], np.asarray(cy, float)[ok]
         if cx.size == 0:
             return
-        x0, y0, x1, y1 = self._clip(clip)
-        r = 0.5 * size_px
         k = math.ceil(2 * r + edge_px + 3)
         ox = np.floor(cx - 0.5 * k + 0.5).astype(np.int64)
         oy = np.floor(cy - 0.5 * k + 0.5).astype(np.int64)
@@ -309,9 +311,10 @@ def line_coverage(pts: np.ndarray, width_px: float, clip: ClipRect):
         & (hi[:, 1] >= y0 - pad)
         & (lo[:, 1] <= y1 + pad)
     )
-    a, b, lo, hi = a[vis], b[vis], lo[vis], hi[vis]
+    a, b = clip_segments(a[vis], b[vis], (x0 - pad, y0 - pad, x1 + pad, y1 + pad))
     if a.shape[0] == 0:
         return None
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
     bx = int(max(x0, math.floor(lo[:, 0].min() - pad)))
     by = int(max(y0, math.floor(lo[:, 1].min() - pad)))
     bw = int(min(x1, math.ceil(hi[:, 0].max() + pad))) - bx
@@ -348,6 +351,29 @@ def line_coverage(pts: np.ndarray, width_px: float, clip: ClipRect):
     buf = np.zeros(bh * bw, dtype=np.float32)
     np.maximum.at(buf, ((gy - by) * bw + (gx - bx))[m], cov[m])
     return buf.reshape(bh, bw), bx, by
+
+
+def clip_segments(a: np.ndarray, b: np.ndarray, box: tuple[float, float, float, float]):
+    """Segments a[i]-b[i] (each (N, 2)) cut to ``box`` (Liang-Barsky); those outside dropped."""
+    d = b - a
+    t0 = np.zeros(a.shape[0])
+    t1 = np.ones(a.shape[0])
+    keep = np.ones(a.shape[0], dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for p, q in (
+            (-d[:, 0], a[:, 0] - box[0]),
+            (d[:, 0], box[2] - a[:, 0]),
+            (-d[:, 1], a[:, 1] - box[1]),
+            (d[:, 1], box[3] - a[:, 1]),
+        ):
+            r = q / p
+            keep &= ~((p == 0) & (q < 0))
+            t0 = np.where(p < 0, np.maximum(t0, r), t0)
+            t1 = np.where(p > 0, np.minimum(t1, r), t1)
+    keep &= t0 <= t1
+    a2 = a[keep] + d[keep] * t0[keep, None]
+    b2 = a[keep] + d[keep] * t1[keep, None]
+    return a2, b2
 
 
 def polygon_coverage(pts: np.ndarray, clip: ClipRect):
