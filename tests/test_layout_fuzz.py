@@ -23,7 +23,9 @@ def outcome(text: str) -> Layout | LayoutError:
     except LayoutError as exc:
         assert str(exc)
         return exc
-    assert parse_layout(dumps(lay)) == lay
+    text_out = dumps(lay)
+    assert parse_layout(text_out) == lay
+    text_out.encode("utf-8")  # whatever loads can be saved
     return lay
 
 
@@ -107,6 +109,20 @@ def test_random_edit_lines_give_a_layout_or_a_layout_error(line: str) -> None:
         assert str(exc).startswith("col ")
         return
     assert parse_layout(dumps(out)) == out
+
+
+def test_unpaired_surrogates_are_refused_so_every_layout_can_be_saved() -> None:
+    head = '{"format": "workbench-layout", "version": 1, "units": "cm", '
+    for tail in ('"name": "\\ud800", "items": []}',
+                 '"items": [{"id": 1, "type": "label", "x_cm": 0, "y_cm": 0, "text": "\\udc00"}]}'):
+        err = outcome(head + tail)
+        assert isinstance(err, LayoutError) and "one line" in str(err)
+    try:
+        apply_edit(Layout(), 'label 0 0 "\udc80"')
+    except LayoutError as exc:
+        assert "surrogates" in str(exc)
+    else:
+        raise AssertionError("a surrogate label was accepted")
 
 
 def test_seeded_byte_flips_of_the_example() -> None:

@@ -21,6 +21,7 @@ from workbench.layout.model import (
     Rect,
     Segment,
     check_item,
+    is_one_line,
 )
 
 
@@ -98,7 +99,7 @@ def set_pose(layout: Layout, name: str, x_cm: float, y_cm: float, theta_deg: flo
 
 def rename(layout: Layout, name: str) -> Layout:
     """Set the layout's name (one line, at most 200 characters)."""
-    if len(name) > 200 or any(ord(c) < 32 for c in name):
+    if len(name) > 200 or not is_one_line(name):
         raise LayoutError("a layout name must be one line of at most 200 characters")
     return dataclasses.replace(layout, name=name)
 

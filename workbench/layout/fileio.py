@@ -29,6 +29,7 @@ from workbench.layout.model import (
     Layout,
     Pose,
     check_item,
+    is_one_line,
 )
 
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -221,7 +222,7 @@ class _Checker:
         if not isinstance(name, str):
             self.add(("name",), f"must be a string, got {_type_name(name)}")
             name = ""
-        elif len(name) > MAX_TEXT or any(ord(c) < 32 for c in name):
+        elif len(name) > MAX_TEXT or not is_one_line(name):
             self.add(("name",), f"must be one line of at most {MAX_TEXT} characters")
         items_raw = doc.get("items", [])
         if not isinstance(items_raw, list):

@@ -110,6 +110,11 @@ KINDS: dict[str, type] = {
 }
 
 
+def is_one_line(text: str) -> bool:
+    """No control characters, no unpaired surrogates (which UTF-8 cannot hold)."""
+    return not any(ord(ch) < 32 or 0xD800 <= ord(ch) <= 0xDFFF for ch in text)
+
+
 def _coord_problem(v: float) -> str | None:
     if not math.isfinite(v):
         return "must be a finite number"
@@ -157,8 +162,9 @@ def check_item(item: Item) -> list[tuple[str | int | tuple[str | int, ...], str]
             out.append(("text", "must not be empty"))
         elif len(item.text) > MAX_TEXT:
             out.append(("text", f"must be at most {MAX_TEXT} characters"))
-        elif any(ord(ch) < 32 for ch in item.text):
-            out.append(("text", "must be one line (no control characters)"))
+        elif not is_one_line(item.text):
+            out.append(("text", "must be one line of text (no control characters or "
+                                "unpaired surrogates)"))
     if isinstance(item, Pose):
         if not POSE_NAME.fullmatch(item.name):
             out.append(("name", "must be a name of letters, digits, '_' or '-', starting "
@@ -204,6 +210,9 @@ class Layout:
 
     def __post_init__(self) -> None:
         problems: list[str] = []
+        if not isinstance(self.name, str) or len(self.name) > MAX_TEXT or not is_one_line(
+                self.name):
+            problems.append(f"name: must be one line of at most {MAX_TEXT} characters")
         seen: set[int] = set()
         names: set[str] = set()
         for item in self.items:
