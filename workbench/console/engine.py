@@ -105,7 +105,7 @@ class _Request:
 class _Saved:
     session: Session
     targets: Targets
-    program_count: int
+    flags: dict[int, int]
 
 
 class _Interrupted(Exception):
@@ -335,7 +335,10 @@ class Engine:
         if rid not in self._placed:
             self._apply_layout(new_only=True)
         if command.slow:
-            if not handle.latest().flags & Status.LOGON:
+            # A slow command to a robot that is not logged on would be refused where the
+            # handle feeds it to the FIFO, after it left the outbox: refuse it here, by what
+            # this console sent (serial robots report LOGON only at their next poll).
+            if rid not in self.targets.logged_on and not handle.latest().flags & Status.LOGON:
                 raise ConsoleError(f"{who}: {command.mnemonic} refused: robot {rid} is not "
                                    f"logged on (LOGON {rid} first)")
             outbox = getattr(handle, "outbox", None)
@@ -502,7 +505,7 @@ class Engine:
 
     def _settled(self) -> list[str] | None:
         """None while something can still happen by itself; else the list of robots that
-        wait paused at rest (HOLD, MANUAL, ERROR)."""
+        wait paused at rest (ERROR, HOLD, MANUAL, OBSTACLE)."""
         paused = []
         for rid, handle in sorted(self.session.handles.items()):
             if handle.is_idle():
@@ -510,7 +513,8 @@ class Engine:
             state = handle.latest()
             flags = state.flags
             why = ("in ERROR" if flags & Status.ERROR else "on HOLD" if flags & Status.HOLD
-                   else "in MANUAL" if flags & Status.MANUAL else None)
+                   else "in MANUAL" if flags & Status.MANUAL
+                   else "stopped by an OBSTACLE" if flags & Status.OBSTACLE else None)
             if why is None or not self._at_rest(rid, handle):
                 return None
             paused.append(f"robot {rid} {why}")
@@ -540,7 +544,7 @@ class Engine:
             raise ConsoleError("a program is running ("
                                + ", ".join(q.label for q in self.programs)
                                + "): WAIT for it, or BREAK, before SIMULATION")
-        self._saved = _Saved(self.real, self.targets.copy(), self.program_count)
+        self._saved = _Saved(self.real, self.targets.copy(), dict(self._flags))
         self.session = simulated_copy(self.real, self.profile, self.seed)
         self.session.listeners.extend(self.real.listeners)
         self.mode = SIMULATION
@@ -561,7 +565,7 @@ class Engine:
         self.session, self.targets = saved.session, saved.targets
         self._saved = None
         self.mode = EXECUTION
-        self._flags.clear()
+        self._flags = saved.flags
         self._still.clear()
         self._placed = set(self.session.handles)
         self.session.resync_clock()

@@ -24,8 +24,9 @@ from workbench.console.keys import KEY_MOVES, KeyDecoder, cbreak, read_keys
 from workbench.console.viewport import Painter
 
 PROMPTS = {"EXECUTION": "workbench> ", "SIMULATION": "simulation> ", "GRAPHIC": "graphic> "}
-PASS_THROUGH = {*p.FAST, "STATUS", "WAIT", "BREAK", "EXIT", "QUIT"}
-"""Console words still understood in GRAPHIC mode (none is a layout editing verb)."""
+PASS_THROUGH = {*p.FAST, "STATUS", "WAIT", "BREAK", "EXIT"}
+"""Console words still understood in GRAPHIC mode (none is a layout editing verb; there
+``quit`` leaves GRAPHIC mode, EXIT the workbench)."""
 
 
 class Output:
