@@ -160,6 +160,9 @@ class _Parser:
             return label_tok, label, None
         stmt = self.statement(top=True)
         tok = self.peek()
+        if tok.kind is Kind.OP and tok.text in RELOPS:
+            raise self.error(tok, f"a comparison ('{tok.text}') can only be the condition of "
+                                  "IF ... THEN")
         if not self.at_end() or tok.kind is Kind.ERROR:
             raise self.check_error(tok, f"unexpected {_show(tok)} after the statement")
         return label_tok, label, stmt
@@ -240,7 +243,9 @@ class _Parser:
         while not self.at_end():
             if args and self.is_op(","):
                 self.advance()
-            if self.peek().kind is Kind.WORD and self.peek().text in KEYWORDS:
+            nxt = self.peek()
+            if (nxt.kind is Kind.WORD and nxt.text in KEYWORDS) or (
+                    nxt.kind is Kind.OP and nxt.text in RELOPS):
                 break
             args.append(self.expr(arg=True))
         if self.peek().kind is Kind.ERROR:  # the bad character is the problem, not the count

@@ -113,6 +113,11 @@ def test_mode_commands_are_refused_inside_a_program(word):
     assert "mode command" in d.message
 
 
+@pytest.mark.parametrize("source", ["A = B = C\n", "A = 1 < 2\n", "LOGON 1\nGO 1 2 3 4 > 5\n"])
+def test_comparisons_outside_if_are_refused(source):
+    assert "can only be the condition of IF" in only(source).message
+
+
 def test_if_needs_exactly_one_comparison_and_then():
     assert "expected a comparison" in only("IF A THEN END\n").message
     assert "do not chain" in only("IF A < B < C THEN END\n").message
