@@ -99,8 +99,8 @@ class _ExprCompiler:
         self.v = v
 
     def const(self, node: Expr) -> int | None:
-        """The value of a constant expression (wrapped), or None; raises Fault if it must
-        fail (a constant division by zero is still reported when it runs, not here)."""
+        """The value of a constant expression (wrapped), or None if it is not constant or
+        would fail (a constant division by zero is reported when it runs, not here)."""
         if isinstance(node, Num):
             return node.value
         if isinstance(node, Unary):
