@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from workbench.cli import app
+from workbench.recording.options import ConnectOption, SaveOption, SpawnOption
 
 
 @app.command()
@@ -26,6 +27,11 @@ def run(
         help="With --dry-run: stop after this many commands (endless programs).")] = 1000,
     max_s: Annotated[float, typer.Option(
         "--max-s", help="Stop with an error after this much session time (s).")] = 3600.0,
+    save: SaveOption = None,
+    spawn: SpawnOption = False,
+    connect: ConnectOption = None,
+    realtime: Annotated[bool, typer.Option(
+        "--realtime", help="Pace simulated robots to the wall clock.")] = False,
 ) -> None:
     """Run PROGRAM and report where each robot ended."""
     from interpreter import ProgramError, ProgramRuntimeError, format_all
@@ -43,15 +49,28 @@ def run(
     except ProgramError as exc:
         typer.echo(format_all(exc.diagnostics, exc.source), err=True)
         raise typer.Exit(1) from None
-    session = make_session(robot or [], profile=profile, seed=seed, max_s=max_s)
+    from workbench.recording.options import recorder_from_options
+    from workbench.recording.signals import terminate_as_interrupt
+
+    session = make_session(robot or [], profile=profile, seed=seed, max_s=max_s,
+                           realtime=realtime)
+    recorder = None
     try:
-        session.execute(stream)
+        with terminate_as_interrupt():
+            recorder = recorder_from_options(save, spawn, connect, name=program.name)
+            if recorder is not None:
+                recorder.attach(session)
+            session.execute(stream)
     except ProgramRuntimeError as exc:
         typer.echo(exc.diagnostic.format(exc.source), err=True)
         raise typer.Exit(1) from None
     finally:
         report = final_report(session)
-        session.close()
+        try:
+            if recorder is not None:
+                recorder.close()
+        finally:
+            session.close()
     if json_out:
         typer.echo(json.dumps(report))
     else:

@@ -1,0 +1,151 @@
+"""A recording of the square program in the room: every entity is there, read back with
+rerun's own reader, and the replay table gives back the numbers the session logged."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from workbench.layout import Layout, load, translated
+from workbench.programs import load_program
+from workbench.recording.recorder import SessionRecorder
+from workbench.recording.replay import entity_table, open_recording, read_table
+from workbench.runner import make_session
+
+ROOT = Path(__file__).resolve().parents[1]
+SQUARE = ROOT / "examples" / "square.rob"
+ROOM = ROOT / "examples" / "layouts" / "room.json"
+
+
+def room_around_square() -> Layout:
+    """The room with its 'start' pose moved to the origin, so the square lies inside."""
+    room = load(ROOM)
+    start = room.pose("start")
+    return Layout(room.name, tuple(translated(it, -start.x_cm, -start.y_cm)
+                                   for it in room.items))
+
+
+def record_square(path: Path, *, profile: str = "paper", seed: int = 7):
+    """Run the square on robot 1 in the room, recorded to ``path``; returns the session."""
+    session = make_session(["1=sim"], profile=profile, seed=seed)
+    session.layout = room_around_square()
+    session.handles[1].robot.obstacles = session.layout.to_obstacles()
+    recorder = SessionRecorder.open(save=path, name="square")
+    recorder.attach(session)
+    try:
+        session.execute(load_program(SQUARE))
+    finally:
+        recorder.close()
+        session.close()
+    return session
+
+
+@pytest.fixture(scope="module")
+def square(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "square.rrd"
+    session = record_square(path)
+    return path, session
+
+
+EXPECTED = [
+    "/world/layout", "/world/layout/walls", "/world/layout/labels", "/world/layout/poses",
+    "/world/layout/pillars",
+    "/world/robots/1/true", "/world/robots/1/estimate", "/world/robots/1/trail",
+    "/world/robots/1/path", "/world/robots/1/target", "/world/robots/1/sonar",
+    "/robots/1/wheels/left/command", "/robots/1/wheels/left/actual",
+    "/robots/1/wheels/right/command", "/robots/1/wheels/right/actual",
+    "/robots/1/status", "/console",
+]
+
+
+def test_recording_holds_every_entity(square):
+    path, _ = square
+    rec = open_recording(path)
+    missing = [p for p in EXPECTED if p not in rec.entity_paths]
+    assert not missing, f"missing {missing} in {rec.entity_paths}"
+    assert rec.robot_ids == [1]
+
+
+def test_file_passes_rerun_verify(square):
+    path, _ = square
+    done = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr.decode()
+
+
+def test_trail_ends_at_final_true_pose(square):
+    path, session = square
+    table = entity_table(open_recording(path), "world/robots/1/trail")
+    last = table.column("LineStrips2D:strips").to_pylist()[-1][0]
+    x_mm, y_mm, _ = session.handles[1].robot.true_pose
+    assert last[-1][0] == pytest.approx(x_mm / 10, abs=1e-3)
+    assert last[-1][1] == pytest.approx(y_mm / 10, abs=1e-3)
+    first = last[0]
+    assert math.hypot(first[0], first[1]) < 5.0  # started near the origin
+    assert len(last) > 100  # the whole square, not the last batch
+
+
+def test_paths_are_the_square_with_exits(square):
+    path, _ = square
+    table = entity_table(open_recording(path), "world/robots/1/path")
+    strips = table.column("LineStrips2D:strips").to_pylist()[-1]
+    ends = np.array(table.column("Points2D:positions").to_pylist()[-1])
+    assert len(strips) == 5  # GO, 3 GOREL, STOP
+    # exit points e = -20 cm before each corner; the STOP rests at the origin
+    assert ends == pytest.approx(np.array([[80, 0], [100, 80], [20, 100], [0, 20], [0, 0]]),
+                                 abs=1e-4)
+    # each line starts where the previous one left (entry projected on the new frame)
+    assert strips[1][0] == pytest.approx([100, 0], abs=1e-4)
+    assert strips[3][0] == pytest.approx([0, 100], abs=1e-4)
+    assert strips[4][0] == pytest.approx([0, 20], abs=1e-4)  # STOP: from the last exit
+
+
+def test_replay_gives_back_the_logged_numbers(square):
+    path, session = square
+    tel = session.handles[1].robot.telemetry.columns()
+    df = read_table(path)
+    assert len(df) == len(tel["time_s"])
+    assert np.allclose(df.time_s, tel["time_s"], atol=1e-9)
+    for col, key in (("true_x_cm", "true_x_mm"), ("true_y_cm", "true_y_mm"),
+                     ("est_x_cm", "est_x_mm"), ("est_y_cm", "est_y_mm")):
+        assert np.allclose(df[col], tel[key] / 10, atol=1e-9), col
+    assert np.allclose(df.true_theta_deg, np.degrees(tel["true_theta_rad"]), atol=1e-9)
+    assert np.allclose(df.est_theta_deg, np.degrees(tel["est_theta_rad"]), atol=1e-9)
+    for side in ("left", "right"):
+        assert np.array_equal(df[f"cmd_{side}_mm_s"], tel[f"cmd_{side}_mm_s"])
+        assert np.array_equal(df[f"actual_{side}_mm_s"], tel[f"actual_{side}_mm_s"])
+    # positions go through float32 points: equal to 1e-4 cm, NaN where there is none
+    assert np.allclose(df.target_x_cm, tel["target_x_mm"] / 10, atol=1e-3, equal_nan=True)
+    assert np.allclose(df.echo_y_cm, tel["echo_y_mm"] / 10, atol=1e-3, equal_nan=True)
+    assert np.array_equal(np.isnan(df.target_x_cm), np.isnan(tel["target_x_mm"]))
+    assert np.allclose(df.sonar_range_cm, tel["sonar_range_mm"] / 10, equal_nan=True)
+    assert np.isfinite(df.sonar_range_cm).any()  # the room's walls echo
+    assert df.status.iloc[0] == "LOGON AUTO"
+    assert df.status.iloc[-1] == "LOGON AUTO IDLE"
+
+
+def test_console_and_status_are_text_logs(square):
+    path, _ = square
+    rec = open_recording(path)
+    text = entity_table(rec, "console").column("TextLog:text").to_pylist()
+    lines = [t[0] for t in text]
+    assert lines[0] == "robot 1 > LOGON"
+    assert "robot 1 > STOP 0 0 -90" in lines
+    status = [t[0] for t in entity_table(rec, "robots/1/status").column(
+        "TextLog:text").to_pylist()]
+    assert status[-1] == "robot 1: LOGON AUTO IDLE"
+    assert len(status) == len(set(zip(status, range(len(status)), strict=True)))
+
+
+def test_telemetry_goes_out_in_batches_not_per_tick(square):
+    path, session = square
+    ticks = len(session.handles[1].robot.telemetry)
+    rows = entity_table(open_recording(path), "robots/1/wheels/left/command")
+    # rows arrive as few chunks (the file's chunks may be merged further by the batcher)
+    trail = entity_table(open_recording(path), "world/robots/1/trail")
+    assert rows.num_rows == ticks
+    assert trail.num_rows <= ticks // 200 + 2  # one trail per batch, not per tick

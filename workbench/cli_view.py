@@ -1,0 +1,63 @@
+"""`workbench view FILE.rrd` and `workbench replay FILE.rrd`: look at a recording, or read it
+back as data. rerun and pandas are imported inside the commands only."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from workbench.cli import app
+
+
+@app.command()
+def view(
+    recording: Annotated[Path, typer.Argument(help="The recording (.rrd).")],
+    web: Annotated[bool, typer.Option(
+        "--web", help="Serve the web viewer on 127.0.0.1 and print its address.")] = False,
+    screenshot: Annotated[Path | None, typer.Option(
+        "--screenshot", metavar="PNG",
+        help="Render the recording's end state headless to this PNG and exit.")] = None,
+    window_size: Annotated[str, typer.Option(
+        help="Screenshot size in logical pixels, WIDTHxHEIGHT.")] = "1280x800",
+) -> None:
+    """Open RECORDING in the Rerun viewer (native, web, or a headless screenshot)."""
+    from workbench.recording import view as v
+    from workbench.recording.signals import terminate_as_interrupt
+
+    if web and screenshot is not None:
+        from workbench.errors import UsageError
+
+        raise UsageError("--web and --screenshot: choose one")
+    with terminate_as_interrupt():
+        if screenshot is not None:
+            v.screenshot(recording, screenshot, window_size=window_size)
+            typer.echo(f"wrote {screenshot}")
+        elif web:
+            v.serve_web(recording, lambda url: typer.echo(f"web viewer: {url}  (Ctrl-C stops)"))
+        else:
+            v.open_viewer(recording)
+
+
+@app.command()
+def replay(
+    recording: Annotated[Path, typer.Argument(help="The recording (.rrd).")],
+    csv: Annotated[Path | None, typer.Option(
+        "--csv", metavar="OUT", help="Write the table (one row per tick per robot) as CSV.")
+    ] = None,
+) -> None:
+    """Read RECORDING back: a summary, or with --csv the whole table of ticks."""
+    from workbench.recording.replay import read_table, summary
+
+    if csv is None:
+        typer.echo(summary(recording))
+        return
+    table = read_table(recording)
+    try:
+        table.to_csv(csv, index=False)
+    except OSError as exc:
+        from workbench.errors import RecordingError
+
+        raise RecordingError(f"{csv}: cannot write: {exc.strerror or exc}") from None
+    typer.echo(f"wrote {len(table)} rows to {csv}")

@@ -1,0 +1,41 @@
+"""The blueprint stored in every recording: how the viewer lays it out on opening."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+from workbench.recording.entities import CONSOLE, SIM_TIME, WORLD
+
+
+def make_blueprint(robot_ids: Iterable[int]) -> Any:
+    """Layout viewport (left, 2D, y up), one wheel-speed plot per robot and the command and
+    status log (right), time panel following the newest data (so a screenshot taken on
+    loading shows the end state)."""
+    import rerun.blueprint as rrb
+
+    ids = sorted(robot_ids)
+    plots = [
+        rrb.TimeSeriesView(origin=f"/robots/{n}/wheels", name=f"Robot {n} wheels (mm/s)",
+                           plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True))
+        for n in ids
+    ] or [rrb.TimeSeriesView(origin="/robots", name="Wheels (mm/s)")]
+    from rerun.blueprint.encodings import TextLogColumn, TextLogColumnKind
+
+    log = rrb.TextLogView(
+        origin="/", contents=[f"/{CONSOLE}/**", "/robots/**"], name="Commands and status",
+        columns=rrb.TextLogColumns(text_log_columns=[
+            TextLogColumn(TextLogColumnKind.EntityPath, visible=False),
+            TextLogColumn(TextLogColumnKind.LogLevel),
+            TextLogColumn(TextLogColumnKind.Body)]))
+    right = rrb.Vertical(*plots, log, row_shares=[*([2] * len(plots)), 3])
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin=f"/{WORLD}", name="Layout (cm, y up)",
+                              background=(24, 26, 30)),
+            right,
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline=SIM_TIME, play_state="following", state="collapsed"),
+        collapse_panels=True,
+    )

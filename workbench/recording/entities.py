@@ -1,0 +1,264 @@
+"""The entity tree of a recording and the calls that fill it (docs/recording.md).
+
+Every function takes the ``rerun.RecordingStream`` to write to and imports rerun itself, so
+that importing this module stays cheap. World entities are in cm; wheel speeds in mm/s.
+Batches of rows go out with ``send_columns``: one call per entity per batch, never per tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from workbench.recording.geometry import (
+    body_outlines,
+    heading_vectors,
+    layout_drawing,
+)
+
+WORLD = "world"
+LAYOUT = "world/layout"
+CONSOLE = "console"
+SIM_TIME = "sim_time"
+WALL_TIME = "wall_time"
+
+Rgba = tuple[int, int, int, int]
+
+ROBOT_COLORS: tuple[tuple[int, int, int], ...] = (
+    (64, 156, 255), (255, 140, 40), (90, 210, 120), (225, 90, 210), (240, 215, 60),
+    (80, 220, 230), (255, 90, 90), (170, 130, 255),
+)
+WALL_COLOR: Rgba = (215, 215, 215, 255)
+OBSTACLE_COLOR: Rgba = (150, 110, 70, 150)
+LABEL_COLOR: Rgba = (200, 200, 200, 255)
+PATH_COLOR: Rgba = (245, 225, 120, 200)
+TARGET_COLOR: Rgba = (255, 80, 80, 255)
+SONAR_COLOR: Rgba = (120, 255, 180, 160)
+WHEEL_COLORS: tuple[Rgba, Rgba] = ((64, 156, 255, 255), (255, 140, 40, 255))
+
+WALL_RADIUS_CM = 1.2
+PATH_RADIUS_CM = 0.35
+TRAIL_RADIUS_CM = 1.2
+
+
+def robot_entity(robot_id: int, part: str) -> str:
+    """``world/robots/<n>/<part>``: true, estimate, trail, path, target, sonar."""
+    return f"world/robots/{robot_id}/{part}"
+
+
+def wheel_entity(robot_id: int, side: str, kind: str) -> str:
+    """``robots/<n>/wheels/<left|right>/<command|actual>`` (Scalars, mm/s)."""
+    return f"robots/{robot_id}/wheels/{side}/{kind}"
+
+
+def status_entity(robot_id: int) -> str:
+    """``robots/<n>/status`` (TextLog of status changes)."""
+    return f"robots/{robot_id}/status"
+
+
+def robot_color(robot_id: int, alpha: int = 255) -> Rgba:
+    """The robot's colour (one per id, cycling)."""
+    r, g, b = ROBOT_COLORS[(robot_id - 1) % len(ROBOT_COLORS)]
+    return (r, g, b, alpha)
+
+
+def _light(rgba: Rgba, alpha: int = 255) -> Rgba:
+    r, g, b, _ = rgba
+    return ((r + 255) // 2, (g + 255) // 2, (b + 255) // 2, alpha)
+
+
+def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None) -> list[Any]:
+    """Time columns: ``sim_time`` (duration, s) and, for live sessions, ``wall_time``
+    (timestamp, seconds since the epoch)."""
+    import rerun as rr
+
+    out = [rr.TimeColumn(SIM_TIME, duration=np.asarray(sim_s, dtype=np.float64))]
+    if wall_s is not None:
+        out.append(rr.TimeColumn(WALL_TIME, timestamp=np.asarray(wall_s, dtype=np.float64)))
+    return out
+
+
+def set_time(rec: Any, sim_s: float, wall_s: float | None) -> None:
+    """Set the stream's time for a single ``log`` call."""
+    rec.set_time(SIM_TIME, duration=sim_s)
+    if wall_s is not None:
+        rec.set_time(WALL_TIME, timestamp=wall_s)
+
+
+# ---------------------------------------------------------------------- static
+
+
+def log_world_frame(rec: Any) -> None:
+    """Rerun's 2D views put +y down; the robot's reference frame has +y up (CCW angles).
+    A static mirror transform on the two world subtrees makes the Layout view show y up;
+    the logged coordinates themselves are the reference frame's, in cm."""
+    import rerun as rr
+
+    for path in (LAYOUT, "world/robots"):
+        rec.log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+
+
+def log_layout(rec: Any, layout: Any) -> None:
+    """``world/layout`` (static): walls, obstacles, labels and named poses, in cm."""
+    import rerun as rr
+
+    d = layout_drawing(layout)
+    if d.walls:
+        rec.log(f"{LAYOUT}/walls", rr.LineStrips2D(d.walls, radii=WALL_RADIUS_CM,
+                                                   colors=WALL_COLOR, draw_order=10.0),
+                static=True)
+    if len(d.pillar_r):
+        rec.log(f"{LAYOUT}/pillars", rr.Points2D(d.pillar_xy, radii=d.pillar_r,
+                                                 colors=OBSTACLE_COLOR, draw_order=5.0),
+                static=True)
+    if d.label_text:
+        rec.log(f"{LAYOUT}/labels", rr.Points2D(d.label_xy, radii=0.8, colors=LABEL_COLOR,
+                                                labels=d.label_text, show_labels=True),
+                static=True)
+    if d.pose_names:
+        rec.log(f"{LAYOUT}/poses", rr.Arrows2D(origins=d.pose_xy, vectors=d.pose_dir * 15.0,
+                                               radii=0.8, colors=LABEL_COLOR,
+                                               labels=d.pose_names, show_labels=True),
+                static=True)
+    name = getattr(layout, "name", "")
+    rec.log(LAYOUT, rr.AnyValues(layout_name=name or "(unnamed)"), static=True)
+
+
+def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | None) -> None:
+    """Static colours and sizes of one robot's entities (the data rows carry positions only).
+    ``body_cm`` is (length, width) of the body, or None when unknown (a serial robot)."""
+    import rerun as rr
+
+    col = robot_color(robot_id)
+    length, width = body_cm if body_cm else (24.0, 22.0)
+    e = robot_entity
+    rec.log(e(robot_id, "true"), rr.Points2D.from_fields(
+        radii=1.5, colors=col, labels=[f"robot {robot_id}"], show_labels=True,
+        draw_order=40.0), static=True)
+    rec.log(e(robot_id, "true"), rr.LineStrips2D.from_fields(
+        radii=0.8, colors=col, draw_order=40.0), static=True)
+    rec.log(e(robot_id, "true"), rr.Arrows2D.from_fields(
+        radii=1.0, colors=col, draw_order=41.0), static=True)
+    est = _light(col, 230)
+    rec.log(e(robot_id, "estimate"), rr.Points2D.from_fields(
+        radii=max(width, length) * 0.12, colors=est, draw_order=45.0), static=True)
+    rec.log(e(robot_id, "estimate"), rr.Arrows2D.from_fields(
+        radii=0.7, colors=est, draw_order=46.0), static=True)
+    rec.log(e(robot_id, "trail"), rr.LineStrips2D.from_fields(
+        radii=TRAIL_RADIUS_CM, colors=robot_color(robot_id, 150), draw_order=20.0),
+        static=True)
+    rec.log(e(robot_id, "path"), rr.LineStrips2D.from_fields(
+        radii=PATH_RADIUS_CM, colors=PATH_COLOR, draw_order=25.0), static=True)
+    rec.log(e(robot_id, "path"), rr.Points2D.from_fields(
+        radii=1.8, colors=PATH_COLOR, draw_order=26.0), static=True)
+    rec.log(e(robot_id, "target"), rr.Points2D.from_fields(
+        radii=2.0, colors=TARGET_COLOR, draw_order=50.0), static=True)
+    rec.log(e(robot_id, "sonar"), rr.LineStrips2D.from_fields(
+        radii=0.4, colors=SONAR_COLOR, draw_order=30.0), static=True)
+    rec.log(e(robot_id, "sonar"), rr.Points2D.from_fields(
+        radii=2.0, colors=(120, 255, 180, 255), draw_order=31.0), static=True)
+    for side, base in (("left", WHEEL_COLORS[0]), ("right", WHEEL_COLORS[1])):
+        for kind, shade, width_px in (("command", base, 2.0), ("actual", _light(base), 1.0)):
+            rec.log(wheel_entity(robot_id, side, kind), rr.SeriesLines(
+                colors=shade, widths=width_px, names=f"{side} {kind}"), static=True)
+
+
+# ---------------------------------------------------------------------- rows
+
+
+def send_poses(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray,
+               theta_rad: np.ndarray, *, arrow_cm: float,
+               body_cm: tuple[float, float] | None = None) -> None:
+    """Poses, one per row: a point, a heading arrow, the body outline when ``body_cm`` is
+    given, and the exact values as ``x_cm``, ``y_cm``, ``theta_deg`` (float64)."""
+    import rerun as rr
+
+    xy = np.column_stack([x_cm, y_cm])
+    cols = [
+        *rr.Points2D.columns(positions=xy),
+        *rr.Arrows2D.columns(origins=xy, vectors=heading_vectors(theta_rad, arrow_cm)),
+        *rr.AnyValues.columns(x_cm=np.asarray(x_cm, dtype=np.float64),
+                              y_cm=np.asarray(y_cm, dtype=np.float64),
+                              theta_deg=np.degrees(np.asarray(theta_rad, dtype=np.float64))),
+    ]
+    if body_cm is not None:
+        cols.extend(rr.LineStrips2D.columns(
+            strips=body_outlines(x_cm, y_cm, theta_rad, body_cm[0], body_cm[1])))
+    rec.send_columns(entity, indexes=idx, columns=cols)
+
+
+def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray
+                ) -> None:
+    """At most one point per row; a NaN row holds no point (nothing drawn then)."""
+    import rerun as rr
+
+    valid = np.isfinite(x_cm) & np.isfinite(y_cm)
+    xy = np.column_stack([x_cm[valid], y_cm[valid]])
+    rec.send_columns(entity, indexes=idx, columns=rr.Points2D.columns(
+        positions=xy).partition(valid.astype(np.int32)))
+
+
+def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
+               echo_xy_cm: np.ndarray, range_cm: np.ndarray) -> None:
+    """The sonar per row: the ray from the sensor to the echo and the echo point (nothing
+    drawn when nothing echoes), and ``range_cm`` (inf when nothing echoes)."""
+    import rerun as rr
+
+    valid = np.isfinite(echo_xy_cm).all(axis=1)
+    lengths = valid.astype(np.int32)
+    rays = np.stack([sensor_xy_cm[valid], echo_xy_cm[valid]], axis=1)
+    cols = [
+        *rr.LineStrips2D.columns(strips=rays).partition(lengths),
+        *rr.Points2D.columns(positions=echo_xy_cm[valid]).partition(lengths),
+        *rr.AnyValues.columns(range_cm=np.asarray(range_cm, dtype=np.float64)),
+    ]
+    rec.send_columns(entity, indexes=idx, columns=cols)
+
+
+def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray) -> None:
+    """One scalar per row (a time series)."""
+    import rerun as rr
+
+    rec.send_columns(entity, indexes=idx, columns=rr.Scalars.columns(
+        scalars=np.asarray(values, dtype=np.float64)))
+
+
+def send_text(rec: Any, entity: str, idx: list[Any], text: Sequence[str],
+              level: Sequence[str]) -> None:
+    """One text line per row (a TextLog)."""
+    import rerun as rr
+
+    rec.send_columns(entity, indexes=idx, columns=rr.TextLog.columns(
+        text=list(text), level=list(level)))
+
+
+def log_strips(rec: Any, entity: str, strips: list[np.ndarray], sim_s: float,
+               wall_s: float | None, points: np.ndarray | None = None,
+               labels: list[str] | None = None) -> None:
+    """Replace an entity's line strips (and points) at one time: a trail or the paths."""
+    import rerun as rr
+
+    set_time(rec, sim_s, wall_s)
+    parts: list[Any] = [rr.LineStrips2D(strips)]
+    if points is not None:
+        parts.append(rr.Points2D(points, labels=labels, show_labels=labels is not None))
+    rec.log(entity, *parts)
+
+
+def status_level(flags: int) -> str:
+    """TextLog level of a status: ERROR, WARN (HOLD, OBSTACLE), else INFO."""
+    from robot.status import Status
+
+    if flags & Status.ERROR:
+        return "ERROR"
+    if flags & (Status.HOLD | Status.OBSTACLE):
+        return "WARN"
+    return "INFO"
+
+
+def wrap_deg(theta_deg: float) -> float:
+    """An angle in degrees within [-180, 180)."""
+    return (theta_deg + 180.0) % 360.0 - 180.0
+

@@ -1,0 +1,187 @@
+"""What a recording draws, as pure numpy geometry (no rerun here).
+
+Inputs are in the robot's units (mm, radians) or the layout's (cm); outputs are in cm, the
+unit of every ``world/`` entity of a recording.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from robot import commands as c
+from robot.commands import Command
+from robot.frames import Pose, compose, to_frame
+
+MM_PER_CM = 10.0
+
+
+# ---------------------------------------------------------------------- layout
+
+
+@dataclass
+class LayoutDrawing:
+    """A layout as drawable pieces, all in cm.
+
+    ``walls``: every outline as a polyline (k, 2) (segments, polylines, polygons,
+    rectangles, circles); ``pillar_xy`` (p, 2) and ``pillar_r`` (p,) for filling circles;
+    ``label_xy`` (n, 2) with ``label_text``; ``pose_xy`` (m, 2), ``pose_dir`` (m, 2) unit
+    vectors and ``pose_names`` for named poses.
+    """
+
+    walls: list[np.ndarray] = field(default_factory=list)
+    pillar_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    pillar_r: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    label_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    label_text: list[str] = field(default_factory=list)
+    pose_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    pose_dir: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    pose_names: list[str] = field(default_factory=list)
+
+
+def layout_drawing(layout: object) -> LayoutDrawing:
+    """Split a ``workbench.layout.Layout`` (items in cm) into drawable pieces; the outlines
+    are the layout package's own (``workbench.layout.rerun_log.layout_strips``)."""
+    from workbench.layout import Circle, Label, Pose
+    from workbench.layout.rerun_log import layout_strips
+
+    out = LayoutDrawing()
+    out.walls = [np.array(s, dtype=np.float64).reshape(-1, 2)
+                 for s in layout_strips(layout, units_per_cm=1.0)]  # type: ignore[arg-type]
+    items = list(getattr(layout, "items", ()))
+    pillars = [(it.x_cm, it.y_cm, it.radius_cm) for it in items if isinstance(it, Circle)]
+    if pillars:
+        arr = np.array(pillars, dtype=np.float64)
+        out.pillar_xy, out.pillar_r = arr[:, :2], arr[:, 2]
+    labels = [it for it in items if isinstance(it, Label)]
+    if labels:
+        out.label_xy = np.array([(it.x_cm, it.y_cm) for it in labels], dtype=np.float64)
+        out.label_text = [it.text for it in labels]
+    poses = [it for it in items if isinstance(it, Pose)]
+    if poses:
+        arr = np.array([(p.x_cm, p.y_cm, math.radians(p.theta_deg)) for p in poses])
+        out.pose_xy = arr[:, :2]
+        out.pose_dir = np.column_stack([np.cos(arr[:, 2]), np.sin(arr[:, 2])])
+        out.pose_names = [p.name for p in poses]
+    return out
+
+
+# ---------------------------------------------------------------------- robots
+
+
+def body_outlines(x_cm: np.ndarray, y_cm: np.ndarray, theta_rad: np.ndarray,
+                  length_cm: float, width_cm: float) -> np.ndarray:
+    """The robot body as a closed rectangle per pose: (n, 5, 2) in cm, centred on the axle
+    midpoint, long side along the heading."""
+    hl, hw = length_cm / 2.0, width_cm / 2.0
+    corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+    cos, sin = np.cos(theta_rad)[:, None], np.sin(theta_rad)[:, None]
+    xs = x_cm[:, None] + cos * corners[None, :, 0] - sin * corners[None, :, 1]
+    ys = y_cm[:, None] + sin * corners[None, :, 0] + cos * corners[None, :, 1]
+    return np.stack([xs, ys], axis=-1)
+
+
+def heading_vectors(theta_rad: np.ndarray, length_cm: float) -> np.ndarray:
+    """Arrows of ``length_cm`` along each heading: (n, 2)."""
+    return np.column_stack([np.cos(theta_rad), np.sin(theta_rad)]) * length_cm
+
+
+class Trail:
+    """The path a robot has driven, thinned so a long session stays small.
+
+    A point is kept when it lies at least ``step_cm`` from the last kept one; the newest point
+    is always the last of :meth:`points`, so the trail ends at the robot's latest pose. When
+    more than ``max_points`` are kept, every other one is dropped and the step doubles.
+    """
+
+    def __init__(self, step_cm: float = 0.5, max_points: int = 20_000) -> None:
+        self.step_cm = step_cm
+        self.max_points = max_points
+        self._kept: list[tuple[float, float]] = []
+        self._last: tuple[float, float] | None = None
+
+    def extend(self, x_cm: np.ndarray, y_cm: np.ndarray) -> None:
+        """Add positions (1-D arrays, cm) in time order."""
+        if len(x_cm) == 0:
+            return
+        step2 = self.step_cm ** 2
+        kept = self._kept
+        lx, ly = kept[-1] if kept else (math.inf, math.inf)
+        for x, y in zip(x_cm.tolist(), y_cm.tolist(), strict=True):
+            if (x - lx) ** 2 + (y - ly) ** 2 >= step2:
+                kept.append((x, y))
+                lx, ly = x, y
+        self._last = (float(x_cm[-1]), float(y_cm[-1]))
+        if len(kept) > self.max_points:
+            self._kept = kept[::2]
+            self.step_cm *= 2.0
+
+    def points(self) -> np.ndarray:
+        """(k, 2) cm, ending at the newest position."""
+        pts = list(self._kept)
+        if self._last is not None and (not pts or pts[-1] != self._last):
+            pts.append(self._last)
+        return np.array(pts, dtype=np.float64).reshape(-1, 2)
+
+
+# ---------------------------------------------------------------------- reference paths
+
+
+@dataclass(frozen=True)
+class PathLine:
+    """One path frame's reference line in the reference frame, in mm: from where the robot
+    enters the frame to its exit point (GO, GOREL) or rest point (STOP)."""
+
+    start_mm: tuple[float, float]
+    end_mm: tuple[float, float]
+    frame: Pose
+    label: str
+
+
+class PathTracker:
+    """The path frames a robot was given, rebuilt from its commands as the executive does.
+
+    GO and STOP give a frame in the reference frame; GOREL composes onto the previous frame
+    (``robot.frames.compose``). A frame's line starts where the robot enters it, taken as the
+    previous path's exit point (a SPIN turns on that spot), or for the first path the robot's
+    estimated pose when it is commanded, projected onto the frame's X axis.
+    """
+
+    def __init__(self) -> None:
+        self.frame: Pose = (0.0, 0.0, 0.0)
+        self.lines: list[PathLine] = []
+        self._point: tuple[float, float] | None = None
+
+    def add(self, command: Command, robot_xy_mm: tuple[float, float] | None) -> bool:
+        """Take one command; True when it added a path line."""
+        if isinstance(command, c.Go):
+            frame: Pose = (command.x_mm, command.y_mm, command.theta_rad)
+            end_x, label = command.exit_mm, "GO"
+        elif isinstance(command, c.GoRel):
+            frame = compose(self.frame, (command.x_mm, command.y_mm, command.theta_rad))
+            end_x, label = command.exit_mm, "GOREL"
+        elif isinstance(command, c.Stop):
+            frame = (command.x_mm, command.y_mm, command.theta_rad)
+            end_x, label = 0.0, "STOP"
+        else:
+            return False
+        start = self._point if self._point is not None else robot_xy_mm
+        entry_x = to_frame(frame, (*start, 0.0))[0] if start is not None else end_x
+        entry_x = min(entry_x, end_x)  # a robot past the end does not reverse
+        sx, sy, _ = compose(frame, (entry_x, 0.0, 0.0))
+        ex, ey, _ = compose(frame, (end_x, 0.0, 0.0))
+        self.lines.append(PathLine((sx, sy), (ex, ey), frame, label))
+        self.frame = frame
+        self._point = (ex, ey)
+        return True
+
+    def strips_cm(self) -> list[np.ndarray]:
+        """Each line as a (2, 2) array in cm."""
+        return [np.array([ln.start_mm, ln.end_mm]) / MM_PER_CM for ln in self.lines]
+
+    def ends_cm(self) -> np.ndarray:
+        """Exit and rest points, (n, 2) cm."""
+        return np.array([ln.end_mm for ln in self.lines], dtype=np.float64).reshape(-1, 2) \
+            / MM_PER_CM

@@ -1,0 +1,224 @@
+"""Reading a recording back: a table with one row per tick per robot.
+
+Uses rerun's own reader (``rerun.chunk.RrdReader``) and pyarrow; the table is a pandas
+DataFrame (pandas is imported here, lazily). Columns (``TABLE_COLUMNS``): ``robot``,
+``time_s``, true and estimated pose (``*_x_cm``, ``*_y_cm``, ``*_theta_deg``; true poses are
+NaN for robots without them), the temporary target (NaN when none), the four wheel speeds
+(mm/s), the sonar (``sonar_range_cm``, inf when nothing echoes; the echo point, NaN then)
+and the status flags in force (``status``, names separated by spaces).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.errors import RecordingError
+from workbench.recording import entities as ent
+
+TABLE_COLUMNS: tuple[str, ...] = (
+    "robot", "time_s",
+    "true_x_cm", "true_y_cm", "true_theta_deg",
+    "est_x_cm", "est_y_cm", "est_theta_deg",
+    "target_x_cm", "target_y_cm",
+    "cmd_left_mm_s", "cmd_right_mm_s", "actual_left_mm_s", "actual_right_mm_s",
+    "sonar_range_cm", "echo_x_cm", "echo_y_cm",
+    "status",
+)
+
+_ROBOT_PATH = re.compile(r"^/world/robots/(\d+)/")
+
+
+@dataclass
+class Recording:
+    """An opened recording: its first store and its entity paths."""
+
+    path: Path
+    store: Any
+    entity_paths: list[str]
+
+    @property
+    def robot_ids(self) -> list[int]:
+        """Robots that have a pose in the recording."""
+        ids = {int(m.group(1)) for p in self.entity_paths if (m := _ROBOT_PATH.match(p))}
+        return sorted(ids)
+
+
+def open_recording(path: Path | str) -> Recording:
+    """Open an .rrd file; :class:`RecordingError` when it is missing or not a recording."""
+    p = Path(path)
+    if not p.exists():
+        raise RecordingError(f"{p}: no such file")
+    if p.is_dir():
+        raise RecordingError(f"{p}: is a directory, not a recording file")
+    import rerun.chunk as rc
+
+    try:
+        store = rc.RrdReader(str(p)).store()
+        paths = list(store.schema().entity_paths())
+    except Exception as exc:  # rerun reports a bad file with plain exceptions
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RecordingError(f"{p}: not a readable Rerun recording ({first})") from None
+    return Recording(p, store, paths)
+
+
+def entity_table(recording: Recording, entity: str) -> Any:
+    """Every temporal row of ``entity`` as a pyarrow Table (``sim_time`` and components),
+    sorted by time; None when the entity has no rows on ``sim_time``."""
+    import pyarrow as pa
+
+    if not entity.startswith("/"):
+        entity = "/" + entity
+    if entity not in recording.entity_paths:
+        return None
+    chunks = recording.store.stream().filter(content=entity).to_chunks()
+    tables = [pa.Table.from_batches([c.to_record_batch()]) for c in chunks]
+    tables = [t for t in tables if ent.SIM_TIME in t.schema.names and t.num_rows]
+    if not tables:
+        return None
+    table = pa.concat_tables(tables, promote_options="default")
+    return table.sort_by(ent.SIM_TIME)
+
+
+def _times_ns(table: Any) -> np.ndarray:
+    return table.column(ent.SIM_TIME).cast("int64").to_numpy()
+
+
+def _first_values(table: Any, column: str, width: int = 1) -> np.ndarray:
+    """The first instance of a list column per row, as float64 (n, width) (NaN where the
+    row holds none)."""
+    import pyarrow.compute as pc
+
+    n = table.num_rows
+    out = np.full((n, width), np.nan)
+    if column not in table.schema.names:
+        return out
+    col = table.column(column).combine_chunks()
+    lengths = pc.fill_null(pc.list_value_length(col), 0).to_numpy(zero_copy_only=False)
+    has = lengths > 0
+    if not has.any():
+        return out
+    first = pc.list_element(col.filter(pa_mask(has)), 0)
+    if width > 1:
+        first = pc.list_flatten(first)
+    out[has] = np.asarray(first.to_numpy(zero_copy_only=False), dtype=np.float64).reshape(
+        -1, width)
+    return out
+
+
+def pa_mask(mask: np.ndarray) -> Any:
+    import pyarrow as pa
+
+    return pa.array(mask)
+
+
+def _text_values(table: Any, column: str) -> list[str]:
+    import pyarrow.compute as pc
+
+    col = table.column(column).combine_chunks()
+    return [v if v is not None else "" for v in pc.list_element(col, 0).to_pylist()]
+
+
+def robot_table(recording: Recording, robot_id: int) -> Any:
+    """The ticks of one robot (the rows of its estimate) as a DataFrame of TABLE_COLUMNS."""
+    import pandas as pd
+
+    base = entity_table(recording, ent.robot_entity(robot_id, "estimate"))
+    if base is None:
+        return pd.DataFrame({c: [] for c in TABLE_COLUMNS})
+    t_ns = _times_ns(base)
+    n = len(t_ns)
+    data: dict[str, Any] = {"robot": np.full(n, robot_id, dtype=np.int64),
+                            "time_s": t_ns / 1e9}
+
+    def aligned(entity: str, column: str, width: int = 1) -> np.ndarray:
+        out = np.full((n, width), np.nan)
+        table = entity_table(recording, entity)
+        if table is None:
+            return out
+        pos = np.searchsorted(t_ns, _times_ns(table))
+        ok = (pos < n) & (t_ns[np.minimum(pos, n - 1)] == _times_ns(table))
+        out[pos[ok]] = _first_values(table, column, width)[ok]
+        return out
+
+    for prefix, part in (("true", "true"), ("est", "estimate")):
+        for name in ("x_cm", "y_cm", "theta_deg"):
+            data[f"{prefix}_{name}"] = aligned(ent.robot_entity(robot_id, part), name)[:, 0]
+    target = aligned(ent.robot_entity(robot_id, "target"), "Points2D:positions", 2)
+    data["target_x_cm"], data["target_y_cm"] = target[:, 0], target[:, 1]
+    for side in ("left", "right"):
+        for kind, key in (("command", "cmd"), ("actual", "actual")):
+            data[f"{key}_{side}_mm_s"] = aligned(
+                ent.wheel_entity(robot_id, side, kind), "Scalars:scalars")[:, 0]
+    sonar = ent.robot_entity(robot_id, "sonar")
+    data["sonar_range_cm"] = aligned(sonar, "range_cm")[:, 0]
+    echo = aligned(sonar, "Points2D:positions", 2)
+    data["echo_x_cm"], data["echo_y_cm"] = echo[:, 0], echo[:, 1]
+    data["status"] = _status_per_tick(recording, robot_id, t_ns)
+    return pd.DataFrame(data, columns=list(TABLE_COLUMNS))
+
+
+def _status_per_tick(recording: Recording, robot_id: int, t_ns: np.ndarray) -> list[str]:
+    table = entity_table(recording, ent.status_entity(robot_id))
+    if table is None:
+        return [""] * len(t_ns)
+    change_ns = _times_ns(table)
+    texts = [t.partition(": ")[2] for t in _text_values(table, "TextLog:text")]
+    pos = np.searchsorted(change_ns, t_ns, side="right") - 1
+    return [texts[i] if i >= 0 else "" for i in pos.tolist()]
+
+
+def read_table(path: Path | str) -> Any:
+    """The whole recording as one DataFrame (rows by robot, then time)."""
+    import pandas as pd
+
+    recording = open_recording(path)
+    frames = [robot_table(recording, rid) for rid in recording.robot_ids]
+    if not frames:
+        return pd.DataFrame({c: [] for c in TABLE_COLUMNS})
+    return pd.concat(frames, ignore_index=True)
+
+
+def console_lines(recording: Recording) -> list[tuple[float, str]]:
+    """The command log: (sim time s, text)."""
+    table = entity_table(recording, ent.CONSOLE)
+    if table is None:
+        return []
+    return list(zip((_times_ns(table) / 1e9).tolist(), _text_values(table, "TextLog:text"),
+                    strict=True))
+
+
+def summary(path: Path | str) -> str:
+    """A few lines per robot: ticks, time span, final poses, distance, top wheel speed,
+    statuses seen; and the number of console lines."""
+    recording = open_recording(path)
+    lines = [f"{recording.path}: {len(recording.robot_ids)} robot(s)"]
+    for rid in recording.robot_ids:
+        df = robot_table(recording, rid)
+        if not len(df):
+            lines.append(f"robot {rid}: no rows")
+            continue
+        last = df.iloc[-1]
+        lines.append(f"robot {rid}: {len(df)} rows, sim time {df.time_s.iloc[0]:.2f} .. "
+                     f"{last.time_s:.2f} s")
+        if not math.isnan(last.true_x_cm):
+            lines.append(f"  true      x={last.true_x_cm:.2f} cm y={last.true_y_cm:.2f} cm "
+                         f"theta={ent.wrap_deg(last.true_theta_deg):.2f} deg")
+        lines.append(f"  estimated x={last.est_x_cm:.2f} cm y={last.est_y_cm:.2f} cm "
+                     f"theta={ent.wrap_deg(last.est_theta_deg):.2f} deg")
+        xs = df.true_x_cm if df.true_x_cm.notna().any() else df.est_x_cm
+        ys = df.true_y_cm if df.true_y_cm.notna().any() else df.est_y_cm
+        dist = float(np.nansum(np.hypot(np.diff(xs.to_numpy()), np.diff(ys.to_numpy()))))
+        lines.append(f"  driven {dist:.1f} cm")
+        wheels = df[["cmd_left_mm_s", "cmd_right_mm_s"]].abs().to_numpy()
+        if np.isfinite(wheels).any():
+            lines.append(f"  top wheel command {np.nanmax(wheels):.0f} mm/s")
+        seen = list(dict.fromkeys(s for s in df.status if s))
+        lines.append("  status " + (" -> ".join(seen) if seen else "(none)"))
+    lines.append(f"console: {len(console_lines(recording))} lines")
+    return "\n".join(lines)

@@ -1,0 +1,145 @@
+"""Looking at a recording: the native viewer, the web viewer, or a headless screenshot.
+
+Each runs the viewer binary that ships with rerun-sdk (``rerun_cli/rerun``) directly, not the
+``rerun`` Python wrapper, so that the process started is the viewer itself and can be stopped
+by its own process id.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import socket
+import subprocess
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from workbench.errors import RecordingError
+
+SCREENSHOT_TIMEOUT_S = 90.0
+VULKAN_HINT = ("the headless viewer needs a Vulkan driver; on Debian: "
+               "apt-get install mesa-vulkan-drivers")
+
+
+def rerun_binary() -> str:
+    """Path of the viewer binary (``RERUN_CLI_PATH`` overrides)."""
+    override = os.environ.get("RERUN_CLI_PATH")
+    if override:
+        return override
+    spec = importlib.util.find_spec("rerun_cli")
+    if spec is None or not spec.submodule_search_locations:
+        raise RecordingError("the Rerun viewer is not installed (pip install rerun-sdk)")
+    exe = Path(next(iter(spec.submodule_search_locations))) / "rerun"
+    if not exe.exists():
+        raise RecordingError(f"the Rerun viewer binary is missing: {exe}")
+    return str(exe)
+
+
+def check_recording(path: Path) -> None:
+    """Raise :class:`RecordingError` unless ``path`` is a readable recording."""
+    from workbench.recording.replay import open_recording
+
+    open_recording(path)
+
+
+def _stop(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
+    """Stop a process we started, by its pid: terminate, then kill."""
+    if proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout=grace_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait(timeout=grace_s)
+
+
+def open_viewer(path: Path) -> None:
+    """Open the native viewer on ``path`` and wait until it is closed."""
+    check_recording(path)
+    proc = subprocess.Popen([rerun_binary(), str(path)])
+    try:
+        code = proc.wait()
+    finally:
+        _stop(proc)
+    if code != 0:
+        raise RecordingError(f"the Rerun viewer exited with code {code} (no display? "
+                             "try --web, or --screenshot PNG)")
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _wait_listening(port: int, proc: subprocess.Popen[bytes], timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            return False
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+                return True
+        except OSError:
+            time.sleep(0.1)
+    return False
+
+
+def web_url(web_port: int, grpc_port: int) -> str:
+    """The page that opens the served recording in a browser."""
+    return (f"http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}"
+            "%2Fproxy")
+
+
+def serve_web(path: Path, announce: Callable[[str], None], *, web_port: int = 0,
+              grpc_port: int = 0, timeout_s: float = 30.0) -> None:
+    """Serve ``path`` to the web viewer on 127.0.0.1, announce its address, and wait until
+    interrupted (Ctrl-C, SIGTERM as KeyboardInterrupt), then stop the server."""
+    check_recording(path)
+    web_port = web_port or free_port()
+    grpc_port = grpc_port or free_port()
+    proc = subprocess.Popen(
+        [rerun_binary(), str(path), "--serve-web", "--bind", "127.0.0.1",
+         "--port", str(grpc_port), "--web-viewer-port", str(web_port)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        if not _wait_listening(web_port, proc, timeout_s):
+            err = proc.stderr.read().decode(errors="replace") if proc.poll() is not None \
+                and proc.stderr else ""
+            raise RecordingError("the Rerun web viewer did not start"
+                                 + (f": {err.strip().splitlines()[-1]}" if err.strip() else ""))
+        announce(web_url(web_port, grpc_port))
+        proc.wait()
+    finally:
+        _stop(proc)
+
+
+def screenshot(path: Path, png: Path, *, window_size: str = "1280x800",
+               timeout_s: float = SCREENSHOT_TIMEOUT_S) -> None:
+    """Render ``path`` headless (its stored blueprint, end state) into ``png``."""
+    check_recording(path)
+    png = png.resolve()
+    if not png.parent.is_dir():
+        raise RecordingError(f"{png}: cannot write the screenshot: no directory {png.parent}")
+    if png.exists():
+        png.unlink()
+    proc = subprocess.Popen(
+        [rerun_binary(), str(path), "--headless", "--port", "auto",
+         "--window-size", window_size, "--screenshot-to", str(png)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        _stop(proc)
+        raise RecordingError(f"the headless viewer took over {timeout_s:g} s; "
+                             "no screenshot") from None
+    finally:
+        _stop(proc)
+    if not png.exists() or png.stat().st_size == 0:
+        text = err.decode(errors="replace")
+        hint = VULKAN_HINT if "adapter" in text.lower() or "vulkan" in text.lower() else \
+            (text.strip().splitlines()[-1] if text.strip() else "no output")
+        raise RecordingError(f"the headless viewer wrote no screenshot ({hint})")
