@@ -22,6 +22,11 @@ app = typer.Typer(
 )
 
 
+@app.callback()
+def _root() -> None:
+    """Command, watch and measure two-wheeled mobile robots (simulated or on serial ports)."""
+
+
 def _register() -> None:
     """Import the command modules; each adds its commands to ``app``."""
     import importlib
