@@ -58,7 +58,10 @@ def main() -> None:
     except UsageError as exc:
         typer.echo(f"workbench: error: {exc}", err=True)
         sys.exit(2)
-    except (WorkbenchError, RobotError, ProtocolError, InterpreterError) as exc:
+    except InterpreterError as exc:  # already FILE:LINE:COL: error: ... with the source line
+        typer.echo(exc.format(), err=True)
+        sys.exit(1)
+    except (WorkbenchError, RobotError, ProtocolError) as exc:
         typer.echo(f"workbench: error: {exc}", err=True)
         sys.exit(1)
     except KeyboardInterrupt:
