@@ -1,0 +1,195 @@
+"""The recording options of `workbench run`, `workbench replay`, bad files, SIGTERM, and the
+promise that `--help` and `check` load neither rerun nor pandas."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SQUARE = ROOT / "examples" / "square.rob"
+ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
+
+
+def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(["workbench", *args], capture_output=True, text=True,
+                          timeout=timeout, env=ENV, cwd=ROOT)
+
+
+def verify(path: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True,
+                          text=True, timeout=60, env=ENV)
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cli") / "square.rrd"
+    done = workbench("run", str(SQUARE), "--save", str(path), "--json")
+    assert done.returncode == 0, done.stderr
+    return path, json.loads(done.stdout)
+
+
+def test_run_save_writes_a_verified_file_and_keeps_json_alone_on_stdout(saved):
+    path, report = saved
+    assert report["robots"]["1"]["status"] == ["LOGON", "AUTO", "IDLE"]
+    assert verify(path).returncode == 0
+
+
+def test_replay_csv_ends_at_the_pose_the_run_reported(saved, tmp_path):
+    path, report = saved
+    out = tmp_path / "ticks.csv"
+    done = workbench("replay", str(path), "--csv", str(out))
+    assert done.returncode == 0, done.stderr
+    with out.open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert int(done.stdout.split()[1]) == len(rows)
+    assert len(rows) == round(report["sim_time_s"] / 0.01)
+    last = rows[-1]
+    true = report["robots"]["1"]["true"]
+    assert float(last["true_x_cm"]) == pytest.approx(true["x_cm"], abs=0.006)
+    assert float(last["true_y_cm"]) == pytest.approx(true["y_cm"], abs=0.006)
+    theta = (float(last["true_theta_deg"]) + 180) % 360 - 180
+    assert theta == pytest.approx(true["theta_deg"], abs=0.006)
+    assert float(last["time_s"]) == pytest.approx(report["sim_time_s"])
+    assert last["status"] == "LOGON AUTO IDLE"
+    assert set(rows[0]) >= {"robot", "est_x_cm", "target_x_cm", "cmd_left_mm_s",
+                            "sonar_range_cm", "status"}
+
+
+def test_replay_prints_a_summary(saved):
+    path, _ = saved
+    done = workbench("replay", str(path))
+    assert done.returncode == 0, done.stderr
+    assert "robot 1: 842 rows" in done.stdout
+    assert "console: 8 lines" in done.stdout
+
+
+@pytest.mark.parametrize("command", ["replay", "view"])
+def test_missing_and_corrupt_files_give_a_message_not_a_traceback(command, tmp_path):
+    missing = workbench(command, str(tmp_path / "nothing.rrd"))
+    assert missing.returncode == 1
+    assert "nothing.rrd: no such file" in missing.stderr
+    junk = tmp_path / "junk.rrd"
+    junk.write_bytes(b"this is not a recording\n" * 40)
+    bad = workbench(command, str(junk), *(["--screenshot", str(tmp_path / "x.png")]
+                                          if command == "view" else []))
+    assert bad.returncode == 1
+    assert "junk.rrd: not a readable Rerun recording" in bad.stderr
+    for done in (missing, bad):
+        assert "Traceback" not in done.stderr + done.stdout
+
+
+def test_save_into_a_missing_directory_fails_before_moving(tmp_path):
+    done = workbench("run", str(SQUARE), "--save", str(tmp_path / "no" / "x.rrd"))
+    assert done.returncode == 1
+    assert "cannot save the recording: no directory" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_connect_to_nothing_fails_at_once_with_a_message():
+    port = _free_port()
+    done = workbench("run", str(SQUARE), "--connect", str(port))
+    assert done.returncode == 1
+    assert f"no Rerun viewer is listening at rerun+http://127.0.0.1:{port}/proxy" in done.stderr
+
+
+def test_connect_streams_to_a_running_server_and_saves_too(tmp_path):
+    from workbench.recording.view import rerun_binary
+
+    port = _free_port()
+    server = subprocess.Popen([rerun_binary(), "--serve-grpc", "--bind", "127.0.0.1",
+                               "--port", str(port)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, env=ENV)
+    try:
+        _wait_port(port)
+        path = tmp_path / "both.rrd"
+        done = workbench("run", str(SQUARE), "--connect",
+                         f"rerun+http://127.0.0.1:{port}/proxy", "--save", str(path))
+        assert done.returncode == 0, done.stderr
+        assert verify(path).returncode == 0
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
+
+
+def test_sigterm_mid_run_leaves_a_file_rerun_verifies(tmp_path):
+    path = tmp_path / "cut.rrd"
+    proc = subprocess.Popen(["workbench", "run", str(SQUARE), "--realtime", "--save",
+                             str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env=ENV, cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (path.exists() and path.stat().st_size):
+            time.sleep(0.1)
+        time.sleep(1.5)  # the robot is driving its first side (the square takes 8.4 s)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert verify(path).returncode == 0
+    summary = workbench("replay", str(path))
+    assert summary.returncode == 0, summary.stderr
+    rows = int(summary.stdout.split("robot 1: ")[1].split()[0])
+    assert 50 < rows < 842  # cut short, and the ticks up to the signal are all there
+
+
+def _imports_after(code: str) -> dict[str, bool]:
+    probe = ("import sys, json\n" + code +
+             "\nprint(json.dumps({m: m in sys.modules for m in "
+             "('rerun', 'pandas', 'pyarrow')}))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=60, env=ENV, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _run_app(args: list[str]) -> str:
+    return ("from workbench.cli import _register, app\n_register()\n"
+            f"try:\n    app({args!r})\nexcept SystemExit:\n    pass\n")
+
+
+def test_help_loads_neither_rerun_nor_pandas():
+    loaded = _imports_after(_run_app(["--help"]))
+    assert loaded == {"rerun": False, "pandas": False, "pyarrow": False}
+
+
+def test_check_loads_neither_rerun_nor_pandas():
+    loaded = _imports_after(_run_app(["check", str(SQUARE)]))
+    assert loaded == {"rerun": False, "pandas": False, "pyarrow": False}
+
+
+def test_view_and_replay_help_load_nothing_heavy():
+    loaded = _imports_after(_run_app(["view", "--help"]) + _run_app(["replay", "--help"]))
+    assert loaded == {"rerun": False, "pandas": False, "pyarrow": False}
+
+
+def _free_port() -> int:
+    from workbench.recording.view import free_port
+
+    return free_port()
+
+
+def _wait_port(port: int, timeout_s: float = 20.0) -> None:
+    import socket
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+                return
+        except OSError:
+            time.sleep(0.1)
+    raise AssertionError(f"nothing listens on port {port}")
