@@ -98,8 +98,13 @@ def test_endpoint_scatter_degenerate_data_gives_a_plot(tmp_path, x, y):
     root = ET.parse(endpoint_scatter(tmp_path / "e.svg", x, y)).getroot()
     assert not root.findall(f".//{SVG}g[@class='data']//{SVG}ellipse")  # no spread to draw
     finite = np.isfinite(np.asarray(x, float)) & np.isfinite(np.asarray(y, float))
+    texts = _svg_texts(tmp_path / "e.svg")
     if not finite.any():
-        assert "no finite end points" in _svg_texts(tmp_path / "e.svg")
+        assert "no finite end points" in texts
+    elif finite.sum() < 3:
+        assert "end points (n=1, too few for ellipses)" in texts
+    else:
+        assert "end points (n=6, all equal)" in texts
 
 
 def test_collinear_end_points_give_a_flat_ellipse_not_an_error(tmp_path):

@@ -31,13 +31,15 @@ def square_runs(n_runs: int, n_points: int, rng: np.random.Generator) -> list[np
     return runs
 
 
-def _time(fn, repeat: int = 5) -> float:
-    best = float("inf")
+def _time(fn, repeat: int = 5) -> tuple[float, float]:
+    """Best wall-clock and best CPU seconds of ``repeat`` calls (CPU is steadier on a busy box)."""
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - w0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def main() -> None:
@@ -60,8 +62,11 @@ def main() -> None:
             ),
         }
         for name, fn in cases.items():
-            seconds = _time(fn)
-            print(f"{name}: {seconds * 1000:.0f} ms (best of 5), {1 / seconds:.1f} files/s")
+            wall, cpu = _time(fn)
+            print(
+                f"{name}: {wall * 1000:.0f} ms wall, {cpu * 1000:.0f} ms CPU (best of 5), "
+                f"{1 / wall:.1f} files/s"
+            )
 
 
 if __name__ == "__main__":

@@ -95,9 +95,14 @@ def endpoint_scatter(
                 zorder=4.0,
             )
         dropped = int(sel.sum() - ok.sum())
-        label = f"{group} (n={int(ok.sum())}" + (
-            f", {dropped} NaN/inf left out)" if dropped else ")"
-        )
+        notes = [f"n={int(ok.sum())}"]
+        if dropped:
+            notes.append(f"{dropped} NaN/inf left out")
+        if 0 < ok.sum() < 3:
+            notes.append("too few for ellipses")
+        elif ok.sum() >= 3 and np.ptp(x[ok]) == 0 and np.ptp(y[ok]) == 0:
+            notes.append("all equal")
+        label = f"{group} ({', '.join(notes)})"
         if ok.any():
             ax.scatter(
                 x[ok], y[ok], color=palette_color(i), size_px=7, edgecolor="white", label=label

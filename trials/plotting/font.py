@@ -1,4 +1,4 @@
-"""A 5x7 bitmap font (ASCII 32..126, degree, Greek sigma/theta/mu/Delta, plus-minus, minus, times).
+"""A 5x7 bitmap font: ASCII 32..126, degree, Greek sigma theta mu Delta, ±, −, ×, ².
 
 Each glyph is 5 columns by 7 rows above the baseline (cap height 7); the letters that descend
 (g j p q y , ;) and mu have two more rows below the baseline. Letters are spaced by their inked
@@ -124,6 +124,7 @@ z ..... ..... ##### ...#. ..#.. .#... #####
 ± ..#.. ..#.. ##### ..#.. ..#.. ..... #####
 − ..... ..... ..... ##### ..... ..... .....
 × ..... #...# .#.#. ..#.. .#.#. #...# .....
+² .##.. ...#. ..#.. .###. ..... ..... .....
 """
 
 _UNKNOWN = "##### #...# #...# #...# #...# #...# #####"

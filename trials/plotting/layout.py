@@ -127,32 +127,48 @@ def _legend_size(entries: list[tuple[object, str]], style: Style) -> tuple[float
     return 10 + swatch + 8 + width + 10, 8 + row * len(entries), row
 
 
-def _crowding(ax: Axes, panel: Panel, rect: Rect) -> float:
-    """How much data would sit under a legend at ``rect`` (points, plus a little for spans)."""
-    x0, y0, x1, y1 = rect
-    total = 0.0
-    for art in ax.artists:
-        if isinstance(art, Line | Scatter):
-            px, py = panel.px(art.x), panel.py(art.y)
-            if isinstance(art, Line):
-                px, py = _densify(px, py, 6.0)
+class _Crowding:
+    """How much data a legend at some rectangle would cover (the artists' pixels cached)."""
+
+    def __init__(self, ax: Axes, panel: Panel) -> None:
+        self.points: list[tuple[np.ndarray, np.ndarray, float]] = []
+        self.bars: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        self.boxes: list[Rect] = []
+        for art in ax.artists:
+            if isinstance(art, Line | Scatter):
+                px, py = panel.px(art.x), panel.py(art.y)
+                if isinstance(art, Line):
+                    px, py = _densify(px, py, 6.0)
+                self.points.append((px, py, 100.0 / max(1, px.size)))
+            elif isinstance(art, Bars):
+                top = panel.py(art.bottom + art.height)
+                self.bars.append((panel.px(art.left), panel.px(art.right), top))
+            elif not isinstance(art, RefLine | Span):
+                ext = art.extent()
+                if ext is not None:
+                    self.boxes.append(
+                        (
+                            float(panel.px(ext[0])),
+                            float(panel.py(ext[3])),
+                            float(panel.px(ext[1])),
+                            float(panel.py(ext[2])),
+                        )
+                    )
+
+    def score(self, rect: Rect) -> float:
+        """Percent of each line's / scatter's points under ``rect``, plus bars and shapes."""
+        x0, y0, x1, y1 = rect
+        total = 0.0
+        for px, py, weight in self.points:
             inside = (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
-            total += float(inside.sum()) / max(1, art.x.size) * 100.0
-        elif isinstance(art, Bars):
-            bx0, bx1 = panel.px(art.left), panel.px(art.right)
-            by = panel.py(art.bottom + art.height)
-            overlap = (np.minimum(bx1, x1) > np.maximum(bx0, x0)) & (by < y1)
-            total += float(overlap.sum()) * 20.0
-        elif isinstance(art, Scatter | RefLine | Span):
-            continue
-        else:
-            ext = art.extent()
-            if ext is not None:
-                ex0, ey0 = float(panel.px(ext[0])), float(panel.py(ext[3]))
-                ex1, ey1 = float(panel.px(ext[1])), float(panel.py(ext[2]))
-                if ex0 < x1 and ex1 > x0 and ey0 < y1 and ey1 > y0:
-                    total += 10.0
-    return total
+            total += float(np.count_nonzero(inside)) * weight
+        for left, right, top in self.bars:
+            overlap = (np.minimum(right, x1) > np.maximum(left, x0)) & (top < y1)
+            total += float(np.count_nonzero(overlap)) * 20.0
+        for ex0, ey0, ex1, ey1 in self.boxes:
+            if ex0 < x1 and ex1 > x0 and ey0 < y1 and ey1 > y0:
+                total += 10.0
+        return total
 
 
 def _densify(px: np.ndarray, py: np.ndarray, step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -192,9 +208,8 @@ def _place_legend(ax: Axes, panel: Panel, style: Style) -> LegendBox | None:
             "center right": (x1 - m - w, cy),
             "center": (cx, cy),
         }
-        scores = {
-            k: _crowding(ax, panel, (cx, cy, cx + w, cy + h)) for k, (cx, cy) in corners.items()
-        }
+        crowd = _Crowding(ax, panel)
+        scores = {k: crowd.score((cx, cy, cx + w, cy + h)) for k, (cx, cy) in corners.items()}
         order = list(corners)  # corners first; others pay 1 % of an artist's points
         best = min(order, key=lambda k: (scores[k] + (order.index(k) >= 4), order.index(k)))
         lx, ly = corners[best]

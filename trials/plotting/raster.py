@@ -43,19 +43,33 @@ class Canvas:
         x0, y0, x1, y1 = clip
         return (max(0, x0), max(0, y0), min(self.width, x1), min(self.height, y1))
 
-    def blend(self, cov: np.ndarray, x0: int, y0: int, color: RGB, alpha: float = 1.0) -> None:
-        """Blend ``color`` with opacity ``alpha * cov`` into the block whose corner is (x0, y0)."""
+    def blend(
+        self,
+        cov: np.ndarray,
+        x0: int,
+        y0: int,
+        color: RGB,
+        alpha: float = 1.0,
+        sparse: bool = False,
+    ) -> None:
+        """Blend ``color`` with opacity ``alpha * cov`` into the block whose corner is (x0, y0).
+
+        ``sparse``: the block is mostly empty (a line's box); blend only the covered pixels.
+        """
         h, w = cov.shape
         if h == 0 or w == 0 or alpha <= 0:
             return
         rgb = np.asarray(color, dtype=np.float32)
-        ys, xs = np.nonzero(cov)
-        if ys.size < 0.25 * cov.size:  # sparse (a thin line across a big box): touch only ink
-            a = (cov[ys, xs] * np.float32(alpha))[:, None]
-            ys, xs = ys + y0, xs + x0
-            px = self.img[ys, xs]
-            self.img[ys, xs] = px + (rgb - px) * a
-            return
+        if sparse:
+            flat = np.flatnonzero(cov)
+            if flat.size < 0.25 * cov.size:  # a thin line across a big box: touch only ink
+                a = (cov.ravel()[flat] * np.float32(alpha))[:, None]
+                ys, xs = np.divmod(flat, w)
+                ys += y0
+                xs += x0
+                px = self.img[ys, xs]
+                self.img[ys, xs] = px + (rgb - px) * a
+                return
         region = self.img[y0 : y0 + h, x0 : x0 + w]
         region += (rgb - region) * (cov * np.float32(alpha))[:, :, None]
 
@@ -101,7 +115,7 @@ class Canvas:
         got = line_coverage(pts, width_px, self._clip(clip))
         if got is not None:
             cov, bx, by = got
-            self.blend(cov, bx, by, color, alpha)
+            self.blend(cov, bx, by, color, alpha, sparse=True)
 
     # -- polygons --------------------------------------------------------------------------
     def fill_polygon(
@@ -158,7 +172,7 @@ class Canvas:
             buf = np.zeros(bh * bw, dtype=np.float32)
             m = inside & (cov > 0)
             np.maximum.at(buf, flat[m], cov[m])
-            self.blend(buf.reshape(bh, bw), bx, by, color, alpha)
+            self.blend(buf.reshape(bh, bw), bx, by, color, alpha, sparse=True)
 
     # -- text ------------------------------------------------------------------------------
     def text(
