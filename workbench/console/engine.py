@@ -352,7 +352,13 @@ class Engine:
         try:
             report = session.send(rid, command, in_program=False)
         except Exception as exc:
-            raise ConsoleError(f"{who}: {_message(exc)}") from None
+            from protocol.errors import ProtocolError
+
+            hint = ""
+            if isinstance(exc, ProtocolError | OSError):
+                hint = (f"; the link to robot {rid} is lost: check the port and the robot, "
+                        "then start the console again")
+            raise ConsoleError(f"{who}: {_message(exc)}{hint}") from None
         self._note_targets(rid, command)
         return report
 
