@@ -1,0 +1,104 @@
+"""`workbench view`: a headless screenshot that shows the layout and the square, and the web
+viewer served on 127.0.0.1 and stopped with its command."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.test_recording_square import record_square
+from workbench.recording.entities import WALL_COLOR
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
+
+
+def _have_vulkan_driver() -> bool:
+    icd = Path("/usr/share/vulkan/icd.d")
+    return icd.is_dir() and any(icd.glob("lvp_icd*.json"))
+
+
+def _ensure_vulkan_driver() -> None:
+    """The headless viewer renders with Mesa's software Vulkan driver (lavapipe)."""
+    if _have_vulkan_driver():
+        return
+    if os.geteuid() != 0 or shutil.which("apt-get") is None:
+        pytest.skip("needs mesa-vulkan-drivers (apt-get install mesa-vulkan-drivers, as root)")
+    for cmd in (["apt-get", "update", "-qq"],
+                ["apt-get", "install", "-y", "-qq", "mesa-vulkan-drivers"]):
+        subprocess.run(cmd, capture_output=True, timeout=600,
+                       env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
+    if not _have_vulkan_driver():
+        pytest.skip("could not install mesa-vulkan-drivers")
+
+
+@pytest.fixture(scope="module")
+def room_recording(tmp_path_factory):
+    path = tmp_path_factory.mktemp("view") / "square_room.rrd"
+    record_square(path)
+    return path
+
+
+def _near(rgb: np.ndarray, color: tuple[int, ...], tol: int = 40) -> np.ndarray:
+    return (np.abs(rgb.astype(int) - np.array(color[:3])) <= tol).all(axis=-1)
+
+
+def test_screenshot_shows_the_room_and_the_square(room_recording, tmp_path):
+    pil = pytest.importorskip("PIL.Image")
+    _ensure_vulkan_driver()
+    png = tmp_path / "shot.png"
+    done = subprocess.run(["workbench", "view", str(room_recording), "--screenshot", str(png)],
+                          capture_output=True, text=True, timeout=180, env=ENV)
+    assert done.returncode == 0, done.stderr
+    image = np.asarray(pil.open(png).convert("RGB"))
+    h, w, _ = image.shape
+    assert w >= 1280 and h >= 800
+    layout = image[int(0.08 * h):int(0.95 * h), : int(0.58 * w)]  # the Layout view
+    walls = _near(layout, WALL_COLOR, 25)
+    rgb = layout.astype(int)
+    robot = (rgb[..., 2] - rgb[..., 0] > 100) & (rgb[..., 2] > 140)  # robot 1's blue
+    assert walls.sum() > 2000, "the room's walls are not drawn"
+    assert robot.sum() > 1000, "the robot's trail is not drawn"
+    # the square lies inside the room: robot pixels sit within the walls' bounding box
+    wy, wx = np.nonzero(walls)
+    ry, rx = np.nonzero(robot)
+    assert wx.min() < rx.min() and rx.max() < wx.max()
+    assert wy.min() < ry.min() and ry.max() < wy.max()
+    # y points up: the square (y 0..100 cm) is drawn below the table (y 130..210 cm),
+    # i.e. in the lower half of the room's extent on screen
+    assert np.median(ry) > (wy.min() + wy.max()) / 2
+
+
+def test_web_viewer_is_served_on_localhost_and_stops_with_the_command(room_recording):
+    proc = subprocess.Popen(["workbench", "view", str(room_recording), "--web"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=ENV)
+    try:
+        line = proc.stdout.readline()
+        match = re.search(r"(http://127\.0\.0\.1:(\d+)/\S*)", line)
+        assert match, (line, proc.poll())
+        url, web_port = match.group(1), int(match.group(2))
+        grpc_port = int(re.search(r"127\.0\.0\.1%3A(\d+)", url).group(1))
+        with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as resp:
+            assert resp.status == 200
+            assert b"<html" in resp.read(4096).lower()
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    time.sleep(0.5)
+    for port in (web_port, grpc_port):  # the viewer process it started is gone too
+        with socket.socket() as s:
+            assert s.connect_ex(("127.0.0.1", port)) != 0, f"port {port} still open"
