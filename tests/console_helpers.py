@@ -8,6 +8,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 
 def workbench_exe() -> str:
@@ -31,7 +32,8 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def console_in_process(script: str, *specs: str, cwd: Path, seed: int = 0) -> list[str]:
+def console_in_process(script: str, *specs: str, cwd: Path, seed: int = 0,
+                       **options: Any) -> list[str]:
     """The same console loop without a new process (faster): the output lines."""
     from workbench.console.frontend import run_console
 
@@ -40,7 +42,7 @@ def console_in_process(script: str, *specs: str, cwd: Path, seed: int = 0) -> li
     os.chdir(cwd)
     try:
         run_console(list(specs), seed=seed, stdin=io.StringIO(script), stdout=out,
-                    interactive=False)
+                    interactive=False, **options)
     finally:
         os.chdir(here)
     return out.getvalue().splitlines()

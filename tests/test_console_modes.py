@@ -217,3 +217,19 @@ def test_edit_without_an_editor_says_how_to_set_one(tmp_path: Path,
     assert lines[0] == ("error: cannot start the editor 'no-such-editor-here': No such file "
                         "or directory; set $VISUAL or $EDITOR")
     assert lines[1] == "ok"
+
+
+def test_a_recorded_console_session_holds_the_real_robots_not_the_simulation(
+        tmp_path: Path) -> None:
+    from workbench.recording.replay import console_lines, open_recording, read_table
+
+    script = ("LOGON 1\nGSET 1 0 0 0\nGO 0 0 0 50\nWAIT\nSIMULATION\nGO 0 0 0 100\nWAIT\n"
+              "END SIMULATION\nGGET 1\n")
+    lines = console_in_process(script, cwd=tmp_path, save=tmp_path / "c.rrd")
+    assert lines[-2] == "robot 1: x=50.0 cm y=0.0 cm theta=0.0 deg status=LOGON AUTO IDLE"
+    table = read_table(tmp_path / "c.rrd")
+    assert table.est_x_cm.iloc[-1] == pytest.approx(50.0, abs=1e-6)
+    assert table.est_x_cm.max() == pytest.approx(50.0, abs=1e-6)  # never the copy's 100
+    texts = [text for _, text in console_lines(open_recording(tmp_path / "c.rrd"))]
+    assert texts[:3] == ["robot 1 > LOGON", "robot 1 > GSET 0 0 0", "robot 1 > GO 0 0 0 50"]
+    assert "robot 1 > GO 0 0 0 100" not in texts

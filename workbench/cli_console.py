@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from workbench.cli import app
+from workbench.recording.options import ConnectOption, SaveOption, SpawnOption
 
 
 @app.command()
@@ -19,9 +20,13 @@ def console(
     seed: Annotated[int, typer.Option(help="Seed of the simulated robots' randomness.")] = 0,
     layout: Annotated[Path | None, typer.Option(
         help="Workspace layout file (JSON) the sonar sees.")] = None,
+    save: SaveOption = None,
+    spawn: SpawnOption = False,
+    connect: ConnectOption = None,
 ) -> None:
     """Type commands to the robots (a prompt on a terminal; line by line from a script)."""
     from workbench.console.frontend import run_console
 
-    code = run_console(robot or [], profile=profile, seed=seed, layout_path=layout)
+    code = run_console(robot or [], profile=profile, seed=seed, layout_path=layout, save=save,
+                       spawn=spawn, connect=connect)
     raise typer.Exit(code)

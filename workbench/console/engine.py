@@ -117,10 +117,12 @@ class Engine:
     :meth:`call`, :meth:`interrupt` and reads :attr:`snapshot`.
 
     ``profile`` and ``seed`` make the simulated copies of serial robots in SIMULATION mode.
+    The copies run in a session of their own: listeners and step hooks of the real session (a
+    recorder) see nothing of them.
     """
 
     def __init__(self, session: Session, *, out: Out, clock: str, profile: RobotProfile,
-                 seed: int = 0) -> None:
+                 seed: int = 0, on_layout: Callable[[Any], None] | None = None) -> None:
         if clock not in ("manual", "realtime"):
             raise ValueError(f"clock must be 'manual' or 'realtime', got {clock!r}")
         self.session = session
@@ -129,6 +131,7 @@ class Engine:
         self.clock = clock
         self.profile = profile
         self.seed = seed
+        self.on_layout = on_layout  # told of every layout GRAPHIC mode puts in use
         self.mode = EXECUTION
         self.targets = Targets()
         self.programs: list[RunningProgram] = []
@@ -552,7 +555,6 @@ class Engine:
                                + "): WAIT for it, or BREAK, before SIMULATION")
         self._saved = _Saved(self.real, self.targets.copy(), dict(self._flags))
         self.session = simulated_copy(self.real, self.profile, self.seed)
-        self.session.listeners.extend(self.real.listeners)
         self.mode = SIMULATION
         self._placed.clear()
         self._apply_layout(new_only=True)
@@ -592,6 +594,8 @@ class Engine:
         if layout is not None:
             self.session.layout = layout
             self._apply_layout(new_only=False)
+            if self.on_layout is not None:
+                self.on_layout(layout)
             self.out(f"ok: {note}layout {layout.name!r} in use ({len(layout.items)} items)")
         else:
             self.out(f"ok: {note}the layout in use is unchanged")

@@ -327,17 +327,30 @@ def editor_command() -> list[str] | None:
     return None
 
 
+class _Terminated(Exception):
+    """SIGTERM: end the console as EXIT does (the recording gets closed)."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
 def run_console(specs: list[str], *, profile: str = "ideal", seed: int = 0,
                 layout_path: Path | None = None, stdin: TextIO | None = None,
-                stdout: TextIO | None = None, interactive: bool | None = None) -> int:
+                stdout: TextIO | None = None, interactive: bool | None = None,
+                save: Path | None = None, spawn: bool = False, connect: str | None = None
+                ) -> int:
     """Build the session of ``specs`` and run the console on it; the exit code.
 
     ``interactive`` defaults to whether stdin is a terminal. The clock is paced to the wall
     clock when interactive or when any robot is serial, else it moves only in WAIT.
+    ``save``/``spawn``/``connect`` record the session to Rerun (workbench.recording).
     """
     import math
+    import signal
 
     from robot.profile import load_profile
+    from workbench.recording.options import recorder_from_options
     from workbench.runner import make_session
 
     stdin = stdin or sys.stdin
@@ -354,10 +367,41 @@ def run_console(specs: list[str], *, profile: str = "ideal", seed: int = 0,
     session.layout = layout
     serial = any(h.kind != "sim" for h in session.handles.values())
     output = Output(stdout, interactive)
-    engine = Engine(session, out=output.line, clock="realtime" if interactive or serial
-                    else "manual", profile=prof, seed=seed)
-    engine.start()
+    recorder = None
     try:
-        return Console(engine, output, stdin, interactive).run()
+        recorder = recorder_from_options(save, spawn, connect, name="console")
+    except Exception:
+        session.close()
+        raise
+    on_layout = None
+    if recorder is not None:
+        from workbench.recording.entities import log_layout
+
+        rec = recorder.rec
+
+        def on_layout(new: object) -> None:
+            log_layout(rec, new)
+
+    engine = Engine(session, out=output.line, clock="realtime" if interactive or serial
+                    else "manual", profile=prof, seed=seed, on_layout=on_layout)
+    if recorder is not None:
+        recorder.attach(session)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    engine.start()
+    code = 0
+    try:
+        code = Console(engine, output, stdin, interactive).run()
+    except _Terminated:
+        code = 143
     finally:
-        engine.close()
+        engine.stop()
+        try:
+            if recorder is not None:
+                recorder.close()
+        finally:
+            session.close()
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+    return code
