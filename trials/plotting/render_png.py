@@ -10,6 +10,8 @@ from trials.plotting.colors import RGB
 from trials.plotting.figure import Figure
 from trials.plotting.raster import Canvas, ClipRect
 
+Dash = tuple[float, ...] | None
+
 
 class RasterSurface:
     """Draws primitives into a ``Canvas``; groups mean nothing here."""
@@ -27,17 +29,32 @@ class RasterSurface:
     def set_clip(self, clip: ClipRect | None) -> None:
         self.clip = clip
 
-    def rect(self, x0, y0, x1, y1, color, alpha=1.0) -> None:
+    def rect(
+        self, x0: float, y0: float, x1: float, y1: float, color: RGB, alpha: float = 1.0
+    ) -> None:
         self.canvas.fill_rect(x0, y0, x1, y1, color, alpha, self.clip)
 
-    def polyline(self, pts, width_px, color, alpha, dash) -> None:
+    def polyline(
+        self, pts: np.ndarray, width_px: float, color: RGB, alpha: float, dash: Dash
+    ) -> None:
         self.canvas.stroke(pts, width_px, color, alpha, dash, self.clip)
 
-    def polygon(self, pts, color, alpha) -> None:
+    def polygon(self, pts: np.ndarray, color: RGB, alpha: float) -> None:
         self.canvas.fill_polygon(pts, color, alpha, self.clip)
 
     def ellipse(
-        self, cx, cy, rx, ry, angle_rad, face, face_alpha, edge, width_px, alpha, dash
+        self,
+        cx: float,
+        cy: float,
+        rx: float,
+        ry: float,
+        angle_rad: float,
+        face: RGB | None,
+        face_alpha: float,
+        edge: RGB | None,
+        width_px: float,
+        alpha: float,
+        dash: Dash,
     ) -> None:
         n = int(np.clip(2 * math.pi * max(rx, ry) / 3, 24, 720))
         t = np.linspace(0.0, 2 * math.pi, n + 1)
@@ -49,7 +66,17 @@ class RasterSurface:
         if edge is not None:
             self.canvas.stroke(pts, width_px, edge, alpha, dash, self.clip)
 
-    def markers(self, cx, cy, size_px, marker, face, edge, edge_px, alpha) -> None:
+    def markers(
+        self,
+        cx: np.ndarray,
+        cy: np.ndarray,
+        size_px: float,
+        marker: str,
+        face: RGB,
+        edge: RGB | None,
+        edge_px: float,
+        alpha: float,
+    ) -> None:
         self.canvas.markers(
             np.asarray(cx, float),
             np.asarray(cy, float),
@@ -62,7 +89,17 @@ class RasterSurface:
             self.clip,
         )
 
-    def text(self, text, x, y, size_px, color, ha, va, rotate=False) -> None:
+    def text(
+        self,
+        text: str,
+        x: float,
+        y: float,
+        size_px: float,
+        color: RGB,
+        ha: str,
+        va: str,
+        rotate: bool = False,
+    ) -> None:
         self.canvas.text(text, x, y, size_px, color, ha, va, rotate, self.clip)
 
 

@@ -16,7 +16,7 @@ from trials.plotting.figure import Figure
 from trials.plotting.raster import ClipRect, _runs
 
 _FONT = "DejaVu Sans, Verdana, Arial, Helvetica, sans-serif"
-_CAP = 0.72  # cap height / font-size of common sans-serif faces
+_CAP = 0.76  # cap height / font-size; a bit above real faces' ~0.72 so text fits the layout
 
 
 def _n(v: float) -> str:
@@ -43,6 +43,9 @@ def _stroke(color: RGB, width: float, alpha: float, dash: tuple[float, ...] | No
     if dash:
         out += f' stroke-dasharray="{" ".join(_n(d) for d in dash)}"'
     return out
+
+
+Dash = tuple[float, ...] | None
 
 
 class SvgSurface:
@@ -97,7 +100,9 @@ class SvgSurface:
         self.parts.append(f'<g clip-path="url(#{cid})">')
         self.clip_open = True
 
-    def rect(self, x0, y0, x1, y1, color, alpha=1.0) -> None:
+    def rect(
+        self, x0: float, y0: float, x1: float, y1: float, color: RGB, alpha: float = 1.0
+    ) -> None:
         x0, x1 = sorted((x0, x1))
         y0, y1 = sorted((y0, y1))
         self.parts.append(
@@ -105,19 +110,32 @@ class SvgSurface:
             f"{_paint('fill', color, alpha)}/>"
         )
 
-    def polyline(self, pts, width_px, color, alpha, dash) -> None:
+    def polyline(
+        self, pts: np.ndarray, width_px: float, color: RGB, alpha: float, dash: Dash
+    ) -> None:
         style = _stroke(color, width_px, alpha, dash)
         for run in _runs(np.asarray(pts, dtype=float)):
             self.parts.append(f'<polyline points="{_pts(run)}" fill="none"{style}/>')
 
-    def polygon(self, pts, color, alpha) -> None:
+    def polygon(self, pts: np.ndarray, color: RGB, alpha: float) -> None:
         pts = np.asarray(pts, dtype=float)
         pts = pts[np.isfinite(pts).all(axis=1)]
         if len(pts) >= 3:
             self.parts.append(f'<polygon points="{_pts(pts)}"{_paint("fill", color, alpha)}/>')
 
     def ellipse(
-        self, cx, cy, rx, ry, angle_rad, face, face_alpha, edge, width_px, alpha, dash
+        self,
+        cx: float,
+        cy: float,
+        rx: float,
+        ry: float,
+        angle_rad: float,
+        face: RGB | None,
+        face_alpha: float,
+        edge: RGB | None,
+        width_px: float,
+        alpha: float,
+        dash: Dash,
     ) -> None:
         paint = _paint("fill", face, face_alpha)
         paint += _stroke(edge, width_px, alpha, dash) if edge is not None else ' stroke="none"'
@@ -127,7 +145,17 @@ class SvgSurface:
             f'transform="rotate({_n(deg)} {_n(cx)} {_n(cy)})"{paint}/>'
         )
 
-    def markers(self, cx, cy, size_px, marker, face, edge, edge_px, alpha) -> None:
+    def markers(
+        self,
+        cx: np.ndarray,
+        cy: np.ndarray,
+        size_px: float,
+        marker: str,
+        face: RGB,
+        edge: RGB | None,
+        edge_px: float,
+        alpha: float,
+    ) -> None:
         cx, cy = np.asarray(cx, float), np.asarray(cy, float)
         ok = np.isfinite(cx) & np.isfinite(cy)
         if not ok.any():
@@ -144,7 +172,17 @@ class SvgSurface:
             self.parts.append(_marker(marker, float(x), float(y), r))
         self.parts.append("</g>")
 
-    def text(self, text, x, y, size_px, color, ha, va, rotate=False) -> None:
+    def text(
+        self,
+        text: str,
+        x: float,
+        y: float,
+        size_px: float,
+        color: RGB,
+        ha: str,
+        va: str,
+        rotate: bool = False,
+    ) -> None:
         from trials.plotting import font
 
         desc = size_px * font.DESCENT / font.ASCENT
