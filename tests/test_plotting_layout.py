@@ -112,3 +112,15 @@ def test_bad_options_are_refused_with_a_message():
         ax.set_xlim(1, 1)
     with pytest.raises(PlotArgumentError, match="suffix"):
         Figure(300, 200).save("/tmp/x.jpg")
+
+
+def test_a_figure_too_big_to_hold_in_memory_is_refused():
+    with pytest.raises(PlotArgumentError, match=r"16\.\.8000"):
+        Figure(9000, 100)
+    with pytest.raises(PlotArgumentError, match="area"):
+        Figure(8000, 8000)
+
+
+def test_hist_takes_a_numpy_integer_bin_count():
+    counts, edges = Figure(300, 200).axes[0].hist(np.arange(10.0), bins=np.int64(5))
+    assert len(edges) == 6 and counts.sum() == 10

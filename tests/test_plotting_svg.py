@@ -85,3 +85,20 @@ def test_nan_splits_an_svg_line_into_separate_polylines(tmp_path):
     lines = root.findall(".//s:g[@class='data']//s:polyline", NS)
     assert len(lines) == 2
     assert all("nan" not in ln.get("points") for ln in lines)
+
+
+def test_png_and_svg_of_one_figure_put_a_point_at_the_same_pixel(tmp_path):
+    from trials.plotting.png import decode_png
+
+    fig = Figure(420, 320)
+    ax = fig.axes[0]
+    ax.set_xlim(-3, 3).set_ylim(-2, 2).set_grid(False)
+    ax.scatter([1.25], [-0.75], color="#ff0000", size_px=10)
+    root = _parse(fig, tmp_path)
+    (circle,) = root.findall(".//s:g[@class='markers']/s:circle", NS)
+    img = decode_png(fig.save(tmp_path / "fig.png").read_bytes()).astype(int)
+    red = (img[:, :, 0] > 200) & (img[:, :, 1] < 60) & (img[:, :, 2] < 60)
+    ys, xs = np.nonzero(red)
+    assert xs.mean() + 0.5 == pytest.approx(float(circle.get("cx")), abs=0.75)
+    assert ys.mean() + 0.5 == pytest.approx(float(circle.get("cy")), abs=0.75)
+    assert float(circle.get("r")) == 5.0

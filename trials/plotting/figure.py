@@ -16,6 +16,9 @@ if TYPE_CHECKING:
     from trials.plotting.layout import Panel
 
 
+MAX_PIXELS = 20_000_000  # the float32 RGB canvas of this is 240 MB
+
+
 class Figure:
     """A page with ``nrows`` x ``ncols`` panels (``fig.axes``, row-major) and an optional title.
 
@@ -32,9 +35,11 @@ class Figure:
         title: str | None = None,
         style: Style | None = None,
     ) -> None:
-        if not (16 <= int(width_px) <= 10000 and 16 <= int(height_px) <= 10000):
+        w, h = int(width_px), int(height_px)
+        if not (16 <= w <= 8000 and 16 <= h <= 8000) or w * h > MAX_PIXELS:
             raise PlotArgumentError(
-                f"figure: size {width_px}x{height_px} px: each side must be in 16..10000"
+                f"figure: size {width_px}x{height_px} px: each side must be in 16..8000 and "
+                f"the area at most {MAX_PIXELS:,} px"
             )
         if int(nrows) < 1 or int(ncols) < 1:
             raise PlotArgumentError(f"figure: need nrows, ncols >= 1, got {nrows}, {ncols}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from numbers import Integral
 
 import numpy as np
 
@@ -18,6 +19,8 @@ def histogram_edges(values: np.ndarray, bins: int | object = "auto") -> np.ndarr
     An array is taken as the edges. All values equal (or none): one bin of width 1 around them.
     """
     v = values[np.isfinite(values)]
+    if isinstance(bins, Integral) and not isinstance(bins, bool):
+        bins = int(bins)
     if not isinstance(bins, str | int):
         edges = np.asarray(bins, dtype=float)
         if edges.ndim != 1 or edges.size < 2 or (np.diff(edges) <= 0).any():
