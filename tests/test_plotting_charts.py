@@ -275,3 +275,11 @@ def test_any_floats_give_a_plot_or_a_plot_error_never_a_numpy_traceback(tmp_path
             assert str(exc)  # a message, from our own tree
         else:
             assert decode_png(out.read_bytes()).ndim == 3
+
+
+def test_spare_grid_cells_of_error_histograms_stay_blank(tmp_path):
+    errors = {name: np.arange(5.0) for name in ("x_e", "y_e", "theta_e", "v_e")}
+    out = error_histograms(tmp_path / "h.svg", errors)
+    assert len(ET.parse(out).getroot().findall(f"{SVG}g[@class='panel']")) == 4  # of 2x3 cells
+    img = _img(error_histograms(tmp_path / "h.png", errors))
+    assert (img[-150:, -250:] == 255).all()  # the last cell is white

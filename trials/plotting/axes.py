@@ -86,6 +86,7 @@ class Axes:
         self.grid: bool = True
         self.legend_place: str | None = None
         self.margin: float = 0.05
+        self.visible: bool = True  # False leaves the panel's cell blank (spare grid cells)
         self._next_color = 0
 
     # -- framing ---------------------------------------------------------------------------

@@ -273,8 +273,7 @@ def error_histograms(
         unit = (units or {}).get(name, _unit_for(name))
         _error_panel(ax, name, values, unit)
     for ax in fig.axes[len(data) :]:
-        ax.set_grid(False)
-        _no_data(ax, "")
+        ax.visible = False
     return fig.save(path)
 
 

@@ -24,7 +24,8 @@ def draw_figure(fig: Figure, surf: Surface) -> list[Panel]:
         surf.text(fig.title, fig.width_px / 2, st.pad_px, st.suptitle_px, st.text, "center", "top")
         surf.end_group()
     for panel in panels:
-        _draw_panel(panel, surf, st)
+        if panel.axes.visible:
+            _draw_panel(panel, surf, st)
     return panels
 
 
