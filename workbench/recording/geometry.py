@@ -114,8 +114,8 @@ class Trail:
                 kept.append((x, y))
                 lx, ly = x, y
         self._last = (float(x_cm[-1]), float(y_cm[-1]))
-        if len(kept) > self.max_points:
-            self._kept = kept[::2]
+        while len(self._kept) > self.max_points:
+            self._kept = self._kept[::2]
             self.step_cm *= 2.0
 
     def points(self) -> np.ndarray:

@@ -328,9 +328,7 @@ class SessionRecorder:
                                             else wall[has_true]),
                            tt[:, 0] / MM_PER_CM, tt[:, 1] / MM_PER_CM, tt[:, 2],
                            arrow_cm=robot.arrow_cm, body_cm=robot.body_cm or (24.0, 22.0))
-            robot.trail.extend(tt[:, 0] / MM_PER_CM, tt[:, 1] / MM_PER_CM)
-        else:
-            robot.trail.extend(ex, ey)
+        robot.trail.extend(ex, ey)  # polled robots: the trail of what the robot reported
         self._send_status(robot, t, wall, np.array(p.status, dtype=np.int64))
         self._send_trail(robot, float(t[-1]), None if wall is None else float(wall[-1]))
         p.clear()

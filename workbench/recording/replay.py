@@ -10,7 +10,6 @@ and the status flags in force (``status``, names separated by spaces).
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -206,19 +205,28 @@ def summary(path: Path | str) -> str:
         last = df.iloc[-1]
         lines.append(f"robot {rid}: {len(df)} rows, sim time {df.time_s.iloc[0]:.2f} .. "
                      f"{last.time_s:.2f} s")
-        if not math.isnan(last.true_x_cm):
-            lines.append(f"  true      x={last.true_x_cm:.2f} cm y={last.true_y_cm:.2f} cm "
-                         f"theta={ent.wrap_deg(last.true_theta_deg):.2f} deg")
-        lines.append(f"  estimated x={last.est_x_cm:.2f} cm y={last.est_y_cm:.2f} cm "
-                     f"theta={ent.wrap_deg(last.est_theta_deg):.2f} deg")
-        xs = df.true_x_cm if df.true_x_cm.notna().any() else df.est_x_cm
-        ys = df.true_y_cm if df.true_y_cm.notna().any() else df.est_y_cm
+        truth = df.dropna(subset=["true_x_cm"])
+        if len(truth):
+            t = truth.iloc[-1]
+            lines.append("  true      " + _pose_text(t.true_x_cm, t.true_y_cm, t.true_theta_deg))
+        lines.append("  estimated " + _pose_text(last.est_x_cm, last.est_y_cm,
+                                                  last.est_theta_deg))
+        full_truth = len(truth) == len(df)
+        xs = df.true_x_cm if full_truth else df.est_x_cm
+        ys = df.true_y_cm if full_truth else df.est_y_cm
         dist = float(np.nansum(np.hypot(np.diff(xs.to_numpy()), np.diff(ys.to_numpy()))))
         lines.append(f"  driven {dist:.1f} cm")
         wheels = df[["cmd_left_mm_s", "cmd_right_mm_s"]].abs().to_numpy()
         if np.isfinite(wheels).any():
             lines.append(f"  top wheel command {np.nanmax(wheels):.0f} mm/s")
-        seen = list(dict.fromkeys(s for s in df.status if s))
-        lines.append("  status " + (" -> ".join(seen) if seen else "(none)"))
+        status = df.status.to_numpy()
+        changes = int((status[1:] != status[:-1]).sum())
+        lines.append(f"  status at the end {status[-1] or '(none)'} "
+                     f"({changes} change{'s' if changes != 1 else ''})")
     lines.append(f"console: {len(console_lines(recording))} lines")
     return "\n".join(lines)
+
+
+def _pose_text(x_cm: float, y_cm: float, theta_deg: float) -> str:
+    return (f"x={round(x_cm, 2) + 0.0:.2f} cm y={round(y_cm, 2) + 0.0:.2f} cm "
+            f"theta={round(ent.wrap_deg(theta_deg), 2) + 0.0:.2f} deg")
