@@ -160,9 +160,11 @@ class Engine:
         self._thread = threading.Thread(target=self._loop, name="console-engine", daemon=True)
         self._thread.start()
 
-    def call(self, item: p.Item | tuple[str, Any]) -> Outcome:
+    def call(self, item: p.Item | tuple[str, Any],
+             on_ctrl_c: Callable[[], None] | None = None) -> Outcome:
         """Carry out ``item`` on the engine thread and wait for it; its reply lines have been
-        written through ``out`` when this returns."""
+        written through ``out`` when this returns. Ctrl-C meanwhile interrupts (after
+        ``on_ctrl_c``, e.g. a newline after the terminal's ^C)."""
         request = _Request(item)
         self._requests.put(request)
         while True:
@@ -170,6 +172,8 @@ class Engine:
                 if request.done.wait(0.1):
                     break
             except KeyboardInterrupt:
+                if on_ctrl_c is not None:
+                    on_ctrl_c()
                 self.interrupt()
                 continue
             if self._thread is None or not self._thread.is_alive():
@@ -195,17 +199,21 @@ class Engine:
 
     def _loop(self) -> None:
         while not self._stop.is_set():
-            self._check_interrupt()
-            if self.clock == "realtime":
-                try:
-                    request = self._requests.get_nowait()
-                except queue.Empty:
-                    self._tick()
-                    continue
-            else:
-                request = self._requests.get()
-            if request is not None:
-                self._serve(request)
+            try:
+                self._check_interrupt()
+                if self.clock == "realtime":
+                    try:
+                        request = self._requests.get_nowait()
+                    except queue.Empty:
+                        self._tick()
+                        continue
+                else:
+                    request = self._requests.get()
+                if request is not None:
+                    self._serve(request)
+            except Exception as exc:  # the engine thread must outlive any one failure
+                self.out(f"event: error: {_message(exc)}")
+                self._interrupt_done.set()
 
     def _serve(self, request: _Request) -> None:
         try:

@@ -29,12 +29,19 @@ PASS_THROUGH = {*p.FAST, "STATUS", "WAIT", "BREAK", "EXIT"}
 ``quit`` leaves GRAPHIC mode, EXIT the workbench)."""
 
 
+def _isatty(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 class Output:
     """Where every line goes; on a terminal it keeps the prompt line intact."""
 
     def __init__(self, stream: TextIO, interactive: bool) -> None:
         self.stream = stream
-        self.interactive = interactive
+        self.interactive = interactive and _isatty(stream)
         self.lock = threading.Lock()
         self.prompt: str | None = None  # set while the user is typing at a prompt
         self.held: list[str] | None = None  # lines kept back while an editor has the screen
@@ -77,7 +84,7 @@ class Console:
         self.interactive = interactive
         self.graphic = None  # a workbench.layout.GraphicSession while in GRAPHIC mode
         self.painter: Painter | None = None
-        if interactive and output.stream.isatty():
+        if interactive and _isatty(output.stream):
             self.painter = Painter(output.stream, lambda: engine.snapshot.lines(),
                                    output.lock)
 
@@ -162,12 +169,16 @@ class Console:
         if isinstance(item, p.GraphicFile):
             self._enter_graphic(item.path)
             return True
-        outcome = self.engine.call(item)
+        outcome = self.engine.call(item, on_ctrl_c=self._after_ctrl_c)
         if outcome.action == "exit":
             return False
         if outcome.action == "manual" and self.interactive:
             self._key_mode(outcome.data)
         return True
+
+    def _after_ctrl_c(self) -> None:
+        if self.output.interactive:
+            self.emit("")  # the terminal echoed ^C without a newline
 
     # ------------------------------------------------------------------ MANUAL keys
 
