@@ -124,3 +124,12 @@ def test_a_figure_too_big_to_hold_in_memory_is_refused():
 def test_hist_takes_a_numpy_integer_bin_count():
     counts, edges = Figure(300, 200).axes[0].hist(np.arange(10.0), bins=np.int64(5))
     assert len(edges) == 6 and counts.sum() == 10
+
+
+def test_narrow_panels_still_get_three_ticks_and_counts_get_whole_number_ticks():
+    fig = Figure(900, 300, ncols=3)
+    for ax in fig.axes:
+        ax.hist(np.array([-3.5, 3.84]))
+    for p in fig.panels():
+        assert len(p.xticks) >= 3
+        assert np.allclose(p.yticks, np.round(p.yticks)) and len(p.yticks) >= 2

@@ -23,6 +23,7 @@ from trials.plotting.artists import (
 )
 from trials.plotting.colors import RGB, palette_color, to_rgb
 from trials.plotting.errors import PlotArgumentError, PlotDataError
+from trials.plotting.histogram import histogram_edges
 
 LEGEND_PLACES = ("best", "upper right", "upper left", "lower left", "lower right", "outside")
 ColorLike = str | Sequence[float] | None
@@ -85,6 +86,8 @@ class Axes:
         self.equal: bool = False
         self.grid: bool = True
         self.legend_place: str | None = None
+        self.legend_room: bool = False
+        self.integer_y: bool = False  # y ticks at whole numbers only (counts); set by hist()
         self.margin: float = 0.05
         self.visible: bool = True  # False leaves the panel's cell blank (spare grid cells)
         self._next_color = 0
@@ -118,11 +121,16 @@ class Axes:
         self.grid = bool(grid)
         return self
 
-    def legend(self, place: str = "best") -> Axes:
-        """Show a legend of the labelled artists; ``place`` one of ``LEGEND_PLACES``."""
+    def legend(self, place: str = "best", *, make_room: bool = False) -> Axes:
+        """Show a legend of the labelled artists; ``place`` one of ``LEGEND_PLACES``.
+
+        ``make_room``: raise the top y limit (automatic or set) so the data stay below a
+        legend at the top of the panel ("best" then finds a free upper corner).
+        """
         if place not in LEGEND_PLACES:
             raise PlotArgumentError(f"legend place {place!r}: expected one of {LEGEND_PLACES}")
         self.legend_place = place
+        self.legend_room = bool(make_room) and place in ("best", "upper right", "upper left")
         return self
 
     @staticmethod
@@ -287,12 +295,11 @@ class Axes:
         label: str | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """A histogram of the finite values; returns (counts, edges). See ``histogram_edges``."""
-        from trials.plotting.histogram import histogram_edges
-
         v = as_1d(values, "values", "hist")
         v = v[np.isfinite(v)]
         edges = histogram_edges(v, bins)
         counts = np.histogram(v, bins=edges)[0].astype(float)
+        self.integer_y = True
         self.bars(edges, counts, color=color, alpha=alpha, label=label)
         return counts, edges
 

@@ -126,7 +126,7 @@ def endpoint_scatter(
             _ellipses(ax, x[ok], y[ok], palette_color(i), first=(i == 0))
     if finite_total == 0:
         _no_data(ax, "no finite end points")
-    ax.legend("best")
+    ax.legend("best", make_room=True)
     return fig.save(path)
 
 
@@ -288,8 +288,7 @@ def _error_panel(ax: Axes, name: str, values: np.ndarray, unit: str) -> None:
         return
     mean = float(v.mean())
     std = float(v.std(ddof=1)) if v.size >= 2 else math.nan
-    counts, edges = ax.hist(v, color=palette_color(0), alpha=0.85)
-    ax.set_ylim(0.0, max(1.0, math.ceil(float(counts.max()) * 1.45)))  # room for the legend
+    _counts, edges = ax.hist(v, color=palette_color(0), alpha=0.85)
     if math.isfinite(std) and std > 0:
         ax.axvspan(
             mean - std,
@@ -312,4 +311,4 @@ def _error_panel(ax: Axes, name: str, values: np.ndarray, unit: str) -> None:
             ha="left",
             va="top",
         )
-    ax.legend("best")
+    ax.legend("best", make_room=True)

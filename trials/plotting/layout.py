@@ -107,12 +107,43 @@ def _equalize(
     return (cx - hx, cx + hx), (cy - hy, cy + hy)
 
 
-def _ticks(lo: float, hi: float, length_px: float, style: Style, step: float | None = None):
+def _ticks(
+    lo: float,
+    hi: float,
+    length_px: float,
+    style: Style,
+    step: float | None = None,
+    integer: bool = False,
+):
+    """Ticks, labels and step for [lo, hi] over ``length_px``.
+
+    Without a given step: about one tick per ``style.tick_spacing_px``, made finer (while the
+    labels still fit between ticks) until at least three ticks fall inside the range.
+    ``integer``: whole-number steps only (for counts).
+    """
     if step is None:
-        step = nice_step(hi - lo, max(3, int(length_px / style.tick_spacing_px)))
+        base = max(3, int(length_px / style.tick_spacing_px))
+        step = nice_step(hi - lo, base)
+        for n in range(base + 1, base + 10):
+            if len(ticks_for_step(lo, hi, step)) >= 3:
+                break
+            finer = nice_step(hi - lo, n)
+            if finer >= step:
+                continue
+            labels = _labels(ticks_for_step(lo, hi, finer), finer, lo, hi)
+            widest = max((text_size(t, style.tick_px)[0] for t in labels), default=0.0)
+            if finer * length_px / (hi - lo) < widest + 12:
+                break
+            step = finer
+    if integer:
+        step = max(1.0, float(round(step)))
     ticks = ticks_for_step(lo, hi, step)
+    return ticks, _labels(ticks, step, lo, hi), step
+
+
+def _labels(ticks: np.ndarray, step: float, lo: float, hi: float) -> list[str]:
     top = max(abs(lo), abs(hi))
-    return ticks, [format_tick(float(t), step, top) for t in ticks], step
+    return [format_tick(float(t), step, top) for t in ticks]
 
 
 def legend_entries(ax: Axes) -> list[tuple[object, str]]:
@@ -252,6 +283,9 @@ def _panel(ax: Axes, cell: Rect, style: Style) -> Panel:
         right -= _legend_size(legend_entries(ax), style)[0] + 14
     left_fixed = cell[0] + pad + (lab_h + 8 if ax.ylabel else 0) + style.tick_len_px + 6
     xlim0, ylim0 = data_limits(ax)
+    room = 0.0  # px kept free of data at the top for the legend
+    if ax.legend_room and legend_entries(ax):
+        room = _legend_size(legend_entries(ax), style)[1] + 16.0
     ytick_w = text_size("0000", style.tick_px)[0]
     for _ in range(2):  # tick labels' width decides the left margin, which changes the ticks
         left = math.floor(left_fixed + ytick_w)
@@ -265,8 +299,13 @@ def _panel(ax: Axes, cell: Rect, style: Style) -> Panel:
         if w < 10 or h < 10:
             raise _too_small(ax, cell)
         xlim, ylim = xlim0, ylim0
+        h_data = max(h - room, 0.5 * h)
         if ax.equal:
-            xlim, ylim = _equalize(xlim, ylim, w, h)
+            xlim, ylim = _equalize(xlim, ylim, w, h_data)
+        if room:
+            per_px = (ylim[1] - ylim[0]) / h_data
+            ylim = (ylim[0], ylim[1] + (h - h_data) * per_px)
+        if ax.equal:
             sx = nice_step(xlim[1] - xlim[0], max(3, int(w / style.tick_spacing_px)))
             sy = nice_step(ylim[1] - ylim[0], max(3, int(h / style.tick_spacing_px)))
             step = max(sx, sy)
@@ -274,7 +313,7 @@ def _panel(ax: Axes, cell: Rect, style: Style) -> Panel:
             yt, yl, _ = _ticks(*ylim, h, style, step)
         else:
             xt, xl, _ = _ticks(*xlim, w, style)
-            yt, yl, _ = _ticks(*ylim, h, style)
+            yt, yl, _ = _ticks(*ylim, h, style, integer=ax.integer_y)
         widest = max((text_size(s, style.tick_px)[0] for s in yl), default=0.0)
         if abs(widest - ytick_w) < 1:
             break
