@@ -94,6 +94,27 @@ class Targets:
         return self.logged_on[-1] if self.logged_on else None
 
 
+@dataclass(frozen=True)
+class EnterGraphic:
+    """The front end enters GRAPHIC mode (refused outside execution mode)."""
+
+
+@dataclass(frozen=True)
+class LeaveGraphic:
+    """Back from GRAPHIC mode: ``note`` starts the reply, ``layout`` (None: keep the one in
+    use) goes into use."""
+
+    note: str
+    layout: Any
+
+
+@dataclass(frozen=True)
+class ManualKey:
+    """A manual move from a key of MANUAL mode: replies only when refused."""
+
+    direction: int
+
+
 @dataclass
 class _Request:
     item: Any
@@ -160,7 +181,7 @@ class Engine:
         self._thread = threading.Thread(target=self._loop, name="console-engine", daemon=True)
         self._thread.start()
 
-    def call(self, item: p.Item | tuple[str, Any],
+    def call(self, item: p.Item | EnterGraphic | LeaveGraphic | ManualKey,
              on_ctrl_c: Callable[[], None] | None = None) -> Outcome:
         """Carry out ``item`` on the engine thread and wait for it; its reply lines have been
         written through ``out`` when this returns. Ctrl-C meanwhile interrupts (after
@@ -257,23 +278,23 @@ class Engine:
         self._after_step()
 
     def _after_step(self) -> None:
-        for rid, handle in self.session.handles.items():
-            state = handle.latest()
+        states = self.session.states()
+        for rid, state in states.items():
             before = self._flags.get(rid, 0)
             if state.status_word & Status.ERROR and not before & Status.ERROR:
                 self.out(f"event: robot {rid}: ERROR: {state.error or 'no message'}")
             self._flags[rid] = state.status_word
             pose, count = self._still.get(rid, (None, 0))
             self._still[rid] = (state.estimated, count + 1 if pose == state.estimated else 0)
-        self._publish()
+        self.snapshot = self._snap(states)
 
     def _publish(self) -> None:
         self.snapshot = self._snap()
 
-    def _snap(self) -> Snapshot:
+    def _snap(self, states: dict[int, Any] | None = None) -> Snapshot:
+        states = self.session.states() if states is None else states
         return Snapshot(self.mode, self.session.now_s, self.targets.slow, self.targets.manual,
-                        tuple(prog.label for prog in self.programs),
-                        tuple(self.session.states().values()))
+                        tuple(prog.label for prog in self.programs), tuple(states.values()))
 
     # ------------------------------------------------------------------ items
 
@@ -296,30 +317,30 @@ class Engine:
                 return Outcome()
             if item.name == "EXIT":
                 return self._exit()
-        if isinstance(item, tuple):
-            kind, value = item
-            if kind == "enter-graphic":
-                return self._enter_graphic()
-            if kind == "leave-graphic":
-                return self._leave_graphic(*value)
-            if kind == "manual-key":
-                return self._manual_key(value)
+        if isinstance(item, EnterGraphic):
+            return self._enter_graphic()
+        if isinstance(item, LeaveGraphic):
+            return self._leave_graphic(item.note, item.layout)
+        if isinstance(item, ManualKey):
+            rid = self._target(c.ManualMove(item.direction))
+            self._send(rid, c.ManualMove(item.direction), who=f"robot {rid}")
+            return Outcome()
         raise ConsoleError(f"{type(item).__name__} is not handled here")  # pragma: no cover
+
+    def _target(self, command: Command) -> int:
+        """The robot a typed manual move or slow command goes to."""
+        if isinstance(command, c.ManualMove):
+            if self.targets.manual is None:
+                raise ConsoleError("no robot is in MANUAL mode: type MANUAL n first")
+            return self.targets.manual
+        if self.targets.slow is None:
+            raise ConsoleError(f"{command.mnemonic} goes to the robot most recently logged "
+                               "on, and none is: type LOGON n first")
+        return self.targets.slow
 
     def _robot_command(self, item: p.RobotCommand) -> Outcome:
         command = item.command
-        if isinstance(command, c.ManualMove):
-            rid = self.targets.manual
-            if rid is None:
-                raise ConsoleError("no robot is in MANUAL mode: type MANUAL n first")
-        elif command.slow:
-            rid = self.targets.slow
-            if rid is None:
-                raise ConsoleError(f"{command.mnemonic} goes to the robot most recently logged "
-                                   "on, and none is: type LOGON n first")
-        else:
-            rid = item.robot_id
-        assert rid is not None
+        rid = self._target(command) if item.robot_id is None else item.robot_id
         report = self._send(rid, command, who=f"robot {rid}")
         if isinstance(command, c.Cancel):
             for prog in [q for q in self.programs if rid in q.robots]:
@@ -609,13 +630,6 @@ class Engine:
             self.out(f"ok: {note}the layout in use is unchanged")
         return Outcome()
 
-    def _manual_key(self, direction: int) -> Outcome:
-        """A manual move from a key: no reply unless it is refused."""
-        rid = self.targets.manual
-        if rid is None:
-            raise ConsoleError("no robot is in MANUAL mode: type MANUAL n first")
-        self._send(rid, c.ManualMove(direction), who=f"robot {rid}")
-        return Outcome()
 
     def _apply_layout(self, new_only: bool) -> None:
         """Give the simulated robots (those new to the engine, or all) the sonar obstacles of

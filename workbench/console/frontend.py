@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import TextIO
 
 from workbench.console import parser as p
-from workbench.console.engine import Engine
+from workbench.console.engine import Engine, EnterGraphic, LeaveGraphic, ManualKey
 from workbench.console.errors import ConsoleError
 from workbench.console.keys import KEY_MOVES, KeyDecoder, cbreak, read_keys
 from workbench.console.viewport import Painter
@@ -209,7 +209,7 @@ class Console:
                     direction = KEY_MOVES.get(key) or (int(key) if key in "12345678" and
                                                        len(key) == 1 else 0)
                     if direction:
-                        if not self.engine.call(("manual-key", direction)).ok:
+                        if not self.engine.call(ManualKey(direction)).ok:
                             return
                     elif key in ("a", "A"):
                         self.engine.call(p.parse_line(f"AUTO {robot_id}"))
@@ -289,7 +289,7 @@ class Console:
         except Exception as exc:
             self.emit(f"error: {exc}")
             return
-        if not self.engine.call(("enter-graphic", None)).ok:
+        if not self.engine.call(EnterGraphic()).ok:
             return
         self.graphic = session
         state = "new file" if not path.exists() else f"{len(session.layout.items)} items"
@@ -310,7 +310,7 @@ class Console:
         if session.finished:
             self.graphic = None
             keep = verb is not None and verb.verb == "done"
-            self.engine.call(("leave-graphic", (text, session.layout if keep else None)))
+            self.engine.call(LeaveGraphic(text, session.layout if keep else None))
             return
         if "\n" in text:
             for part in text.splitlines():
