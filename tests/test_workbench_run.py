@@ -100,3 +100,25 @@ def test_an_endless_program_stops_at_the_session_time_limit_with_a_message():
     done = workbench("run", "examples/patrol.rob", "--max-s", "30")
     assert done.returncode == 1
     assert "still busy after 30 s" in done.stderr
+
+
+def test_run_in_a_layout_from_a_named_pose_draws_on_the_room_and_its_sonar_stops_at_walls(
+        tmp_path):
+    done = workbench("run", "examples/room_square.rob", "--layout",
+                     "examples/layouts/room.json", "--start", "start", "--json")
+    assert done.returncode == 0, done.stderr
+    end = json.loads(done.stdout)["robots"]["1"]
+    assert abs(end["true"]["x_cm"] - 100.0) < 0.3 and abs(end["true"]["y_cm"] - 100.0) < 0.3
+    assert "OBSTACLE" not in end["status"]
+    # straight at the east wall (x = 500 cm) from the start pose: the sonar holds it back
+    wall = tmp_path / "wall.rob"
+    wall.write_text("LOGON 1\nSTOP 700 100 0\n")
+    done = workbench("run", str(wall), "--layout", "examples/layouts/room.json",
+                     "--start", "start", "--json", "--max-s", "20")
+    assert done.returncode == 1 and "still busy" in done.stderr
+
+
+def test_start_without_a_layout_is_a_usage_error():
+    done = workbench("run", "examples/room_square.rob", "--start", "start")
+    assert done.returncode == 2
+    assert "give --layout FILE too" in done.stderr

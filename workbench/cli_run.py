@@ -32,6 +32,10 @@ def run(
     connect: ConnectOption = None,
     realtime: Annotated[bool, typer.Option(
         "--realtime", help="Pace simulated robots to the wall clock.")] = False,
+    layout: Annotated[Path | None, typer.Option(
+        help="Workspace layout (JSON): drawn in the recording, seen by the sonar.")] = None,
+    start: Annotated[str | None, typer.Option(
+        help="Put the simulated robots down at this named pose of the layout.")] = None,
 ) -> None:
     """Run PROGRAM and report where each robot ended."""
     from interpreter import ProgramError, ProgramRuntimeError, format_all
@@ -53,7 +57,7 @@ def run(
     from workbench.recording.signals import terminate_as_interrupt
 
     session = make_session(robot or [], profile=profile, seed=seed, max_s=max_s,
-                           realtime=realtime)
+                           realtime=realtime, layout=layout, start=start)
     recorder = None
     try:
         with terminate_as_interrupt():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,13 +37,30 @@ def robot_rng(seed: int, robot_id: int) -> np.random.Generator:
 
 
 def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = False,
-                 max_s: float = 3600.0) -> Session:
+                 max_s: float = 3600.0, layout: Path | None = None, start: str | None = None
+                 ) -> Session:
     """A session with the robots of ``specs``. With no specs every robot a program names is
-    simulated (robot 1 from the start)."""
+    simulated (robot 1 from the start). ``layout`` is a layout file: drawn in recordings and
+    seen by the simulated robots' sonar; ``start`` names one of its poses, where simulated
+    robots are put down (else at the origin)."""
     prof = load_profile(profile)
+    room = None
+    obstacles = None
+    start_pose = (0.0, 0.0, 0.0)
+    if layout is not None:
+        from workbench.layout import load
+
+        room = load(layout)
+        obstacles = room.to_obstacles()
+    if start is not None:
+        if room is None:
+            raise UsageError(f"--start {start!r} names a layout pose: give --layout FILE too")
+        p = room.pose(start)
+        start_pose = (p.x_cm * 10.0, p.y_cm * 10.0, math.radians(p.theta_deg))
 
     def simulated(rid: int) -> RobotHandle:
-        return SimHandle(rid, SimRobot(prof, robot_rng(seed, rid)))
+        return SimHandle(rid, SimRobot(prof, robot_rng(seed, rid), start_pose=start_pose,
+                                       obstacles=obstacles))
 
     handles: dict[int, RobotHandle] = {}
     for text in specs or ["1=sim"]:
@@ -56,7 +75,7 @@ def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = 
             handles[rid] = SerialRobot.open(rid, spec.removeprefix("serial:"))
             realtime = True
     return Session(handles, period_s=prof.timing.control_period_s, realtime=realtime,
-                   max_s=max_s, factory=None if specs else simulated)
+                   max_s=max_s, layout=room, factory=None if specs else simulated)
 
 
 def final_report(session: Session) -> dict[str, Any]:
