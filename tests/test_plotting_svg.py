@@ -102,3 +102,40 @@ def test_png_and_svg_of_one_figure_put_a_point_at_the_same_pixel(tmp_path):
     assert xs.mean() + 0.5 == pytest.approx(float(circle.get("cx")), abs=0.75)
     assert ys.mean() + 0.5 == pytest.approx(float(circle.get("cy")), abs=0.75)
     assert float(circle.get("r")) == 5.0
+
+
+@pytest.mark.parametrize(
+    "place", ["best", "upper right", "upper left", "lower left", "lower right", "outside"]
+)
+def test_every_artist_kind_draws_in_both_backends_at_every_legend_place(tmp_path, place):
+    from trials.plotting.png import decode_png
+
+    fig = Figure(700, 500, title="kitchen sink")
+    ax = fig.axes[0]
+    ax.set_title("panel").set_xlabel("x (cm)").set_ylabel("θ (°)")
+    for i, marker in enumerate(("o", "s", "D", "^", "v", "x", "+")):
+        ax.scatter([i], [i % 3], marker=marker, edgecolor="black", label=f"m {marker}")
+    ax.plot([0, 6], [2, 0], dash="dashdot", label="dashdot")
+    ax.plot([0, 6], [0, 2], dash=(3.0, 2.0), alpha=0.5, label="custom dash")
+    ax.ellipse((3, 1), semi_axes=(2, 0.5), angle_deg=20, facecolor="green", label="filled")
+    ax.bars([0, 1, 2], [0.5, 1.0], edgecolor=None, alpha=0.4, label="bars")
+    ax.axhspan(0.2, 0.4, label="band")
+    ax.axvline(5.5, label="ref")
+    ax.arrows([1, 2], [1, 1], [0, 135], label="heading")
+    ax.text(0.5, 0.5, "note σ", coords="axes", ha="center", va="center", background="white")
+    ax.legend(place)
+    (panel,) = fig.panels()
+    lx0, ly0, lx1, ly1 = panel.legend.rect
+    if place == "outside":
+        assert lx0 > panel.rect[2]
+    else:
+        assert panel.rect[0] < lx0 < lx1 < panel.rect[2] and panel.rect[1] < ly0 < ly1
+    assert lx1 <= fig.width_px and ly1 <= fig.height_px
+    img = decode_png(fig.save(tmp_path / "k.png").read_bytes())
+    assert img.shape == (500, 700, 3) and (img < 250).any()
+    root = _parse(fig, tmp_path)
+    legend = root.find(".//s:g[@class='legend']", NS)
+    labels = [t.text for t in legend.iter("{http://www.w3.org/2000/svg}text")]
+    assert len(labels) == 14 and labels[0] == "m o" and labels[-1] == "heading"
+    assert root.findall(".//s:g[@class='markers']/s:polygon", NS)  # D, ^, v
+    assert root.findall(".//s:g[@class='markers']/s:path", NS)  # x, +

@@ -219,8 +219,10 @@ def _draw_legend(box: LegendBox, surf: Surface, st: Style) -> None:
     outline = np.array([[lx0, ly0], [lx1, ly0], [lx1, ly1], [lx0, ly1], [lx0, ly0]])
     surf.polyline(outline + 0.5, 1.0, st.legend_edge, 1.0, None)
     for i, (art, label) in enumerate(box.entries):
-        cy = ly0 + 4 + box.row_px * (i + 0.5)
-        sx0, sx1 = lx0 + 10, lx0 + 10 + box.swatch_px
+        col, r = divmod(i, box.rows_per_col)
+        cy = ly0 + 4 + box.row_px * (r + 0.5)
+        sx0 = lx0 + col * box.col_px + 10
+        sx1 = sx0 + box.swatch_px
         mid = 0.5 * (sx0 + sx1)
         if isinstance(art, Line | RefLine):
             surf.polyline(

@@ -21,10 +21,14 @@ Rect = tuple[float, float, float, float]  # left, top, right, bottom in px
 
 @dataclass
 class LegendBox:
+    """A legend's box; entries run down columns of ``rows_per_col``, each ``col_px`` wide."""
+
     rect: Rect
     entries: list[tuple[object, str]]  # (artist, label)
     row_px: float
     swatch_px: float
+    rows_per_col: int
+    col_px: float
 
 
 @dataclass
@@ -150,12 +154,25 @@ def legend_entries(ax: Axes) -> list[tuple[object, str]]:
     return [(a, a.label) for a in ax.artists if getattr(a, "label", None)]
 
 
-def _legend_size(entries: list[tuple[object, str]], style: Style) -> tuple[float, float, float]:
+def _legend_size(
+    entries: list[tuple[object, str]], style: Style, max_h: float = math.inf
+) -> tuple[float, float, float, int, float]:
+    """Width, height, row height, rows per column and column width of a legend.
+
+    Entries that would not fit in ``max_h`` px go into further columns.
+    """
     _, asc, desc = text_size("Ag", style.legend_px)
     row = asc + desc + 8
-    width = max(text_size(label, style.legend_px)[0] for _, label in entries)
-    swatch = 30.0
-    return 10 + swatch + 8 + width + 10, 8 + row * len(entries), row
+    n = len(entries)
+    per_col = n if not math.isfinite(max_h) else max(1, min(n, int((max_h - 8) // row)))
+    ncols = math.ceil(n / per_col)
+    per_col = math.ceil(n / ncols)  # balance the columns
+    widest = max(text_size(label, style.legend_px)[0] for _, label in entries)
+    col_w = 10 + _SWATCH + 8 + widest + 10
+    return col_w * ncols, 8 + row * per_col, row, per_col, col_w
+
+
+_SWATCH = 30.0
 
 
 class _Crowding:
@@ -219,9 +236,9 @@ def _place_legend(ax: Axes, panel: Panel, style: Style) -> LegendBox | None:
     entries = legend_entries(ax)
     if ax.legend_place is None or not entries:
         return None
-    w, h, row = _legend_size(entries, style)
     x0, y0, x1, y1 = panel.rect
     m = 8.0
+    w, h, row, per_col, col_w = _legend_size(entries, style, y1 - y0 - 2 * m)
     corners = {
         "upper right": (x1 - m - w, y0 + m),
         "upper left": (x0 + m, y0 + m),
@@ -246,7 +263,7 @@ def _place_legend(ax: Axes, panel: Panel, style: Style) -> LegendBox | None:
         lx, ly = corners[best]
     else:
         lx, ly = corners[ax.legend_place]
-    return LegendBox((lx, ly, lx + w, ly + h), entries, row, 30.0)
+    return LegendBox((lx, ly, lx + w, ly + h), entries, row, _SWATCH, per_col, col_w)
 
 
 def layout(
@@ -280,12 +297,12 @@ def _panel(ax: Axes, cell: Rect, style: Style) -> Panel:
     bottom = cell[3] - pad - style.tick_len_px - 7 - tick_asc - (lab_h + 10 if ax.xlabel else 0)
     right = cell[2] - pad - 10
     if ax.legend_place == "outside" and legend_entries(ax):
-        right -= _legend_size(legend_entries(ax), style)[0] + 14
+        right -= _legend_size(legend_entries(ax), style, cell[3] - cell[1] - 120)[0] + 14
     left_fixed = cell[0] + pad + (lab_h + 8 if ax.ylabel else 0) + style.tick_len_px + 6
     xlim0, ylim0 = data_limits(ax)
     room = 0.0  # px kept free of data at the top for the legend
     if ax.legend_room and legend_entries(ax):
-        room = _legend_size(legend_entries(ax), style)[1] + 16.0
+        room = _legend_size(legend_entries(ax), style, 0.5 * (cell[3] - cell[1]))[1] + 16.0
     ytick_w = text_size("0000", style.tick_px)[0]
     for _ in range(2):  # tick labels' width decides the left margin, which changes the ticks
         left = math.floor(left_fixed + ytick_w)
