@@ -133,3 +133,17 @@ def test_narrow_panels_still_get_three_ticks_and_counts_get_whole_number_ticks()
     for p in fig.panels():
         assert len(p.xticks) >= 3
         assert np.allclose(p.yticks, np.round(p.yticks)) and len(p.yticks) >= 2
+
+
+def test_positions_that_are_not_numbers_are_refused_with_a_message():
+    from trials.plotting import PlotDataError
+
+    ax = Figure(300, 200).axes[0]
+    with pytest.raises(PlotDataError, match="axvline: position must be a number"):
+        ax.axvline("left")
+    with pytest.raises(PlotDataError, match="text: x must be a number"):
+        ax.text(None, 0, "t")
+    with pytest.raises(PlotDataError, match="axhspan: lo must be a number"):
+        ax.axhspan("a", 1)
+    with pytest.raises(PlotDataError, match="set_xlim: lo must be a number"):
+        ax.set_xlim("a", 1)

@@ -63,6 +63,14 @@ def _dash(dash: str | Sequence[float] | None) -> tuple[float, ...] | None:
     return pattern
 
 
+def _number(value: object, name: str, where: str) -> float:
+    """``value`` as a float; PlotDataError naming ``where: name`` if it is not a number."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise PlotDataError(f"{where}: {name} must be a number, got {value!r}") from None
+
+
 def _alpha(alpha: float) -> float:
     if not 0.0 <= alpha <= 1.0:
         raise PlotArgumentError(f"alpha {alpha!r}: must lie in [0, 1]")
@@ -135,7 +143,7 @@ class Axes:
 
     @staticmethod
     def _limits(lo: float, hi: float, where: str) -> tuple[float, float]:
-        lo, hi = float(lo), float(hi)
+        lo, hi = _number(lo, "lo", where), _number(hi, "hi", where)
         if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
             raise PlotArgumentError(f"{where}: need finite lo < hi, got ({lo}, {hi})")
         if max(abs(lo), abs(hi)) > MAX_MAGNITUDE or hi - lo < 1e-12 * max(abs(lo), abs(hi)):
@@ -322,7 +330,7 @@ class Axes:
         dash: str | Sequence[float] | None = None,
         label: str | None = None,
     ) -> RefLine:
-        v = float(value)
+        v = _number(value, "position", f"ax{orientation}line")
         if not math.isfinite(v):
             raise PlotDataError(f"ax{orientation}line: position must be finite, got {value!r}")
         art = RefLine(
@@ -349,7 +357,8 @@ class Axes:
         alpha: float = 0.2,
         label: str | None = None,
     ) -> Span:
-        lo_f, hi_f = sorted((float(lo), float(hi)))
+        where = f"ax{orientation}span"
+        lo_f, hi_f = sorted((_number(lo, "lo", where), _number(hi, "hi", where)))
         if not (math.isfinite(lo_f) and math.isfinite(hi_f)):
             raise PlotDataError(f"ax{orientation}span: limits must be finite, got {lo!r}, {hi!r}")
         art = Span(orientation, lo_f, hi_f, self._color(color), _alpha(alpha), label)
@@ -376,7 +385,8 @@ class Axes:
             raise PlotArgumentError(f"text: ha {ha!r}: expected left, center or right")
         if va not in ("top", "center", "baseline", "bottom"):
             raise PlotArgumentError(f"text: va {va!r}: expected top, center, baseline or bottom")
-        if not (math.isfinite(float(x)) and math.isfinite(float(y))):
+        x, y = _number(x, "x", "text"), _number(y, "y", "text")
+        if not (math.isfinite(x) and math.isfinite(y)):
             raise PlotDataError(f"text: position must be finite, got ({x}, {y})")
         bg = None if background is None else to_rgb(background)
         art = Text(
