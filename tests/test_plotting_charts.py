@@ -150,7 +150,9 @@ def test_trajectories_draws_every_run_and_the_reference_path(tmp_path):
     assert sum(1 for ln in lines if ln.get("stroke-dasharray")) == 1  # the reference
     colors = {ln.get("stroke") for ln in lines}
     assert set(sequential(6)) <= colors
-    assert {"run 1", "run 6", "reference path", "GO 100 cm"} <= set(_svg_texts(out))
+    assert {"run 1", "run 6", "reference path", "start", "GO 100 cm"} <= set(_svg_texts(out))
+    white = [g for g in data.iter(f"{SVG}g") if g.get("fill") == "#ffffff"]
+    assert len(white) == 1 and len(white[0].findall(f"{SVG}circle")) == 1  # the start
 
 
 def test_trajectories_png_shows_the_first_and_last_run_colors(tmp_path):

@@ -181,7 +181,8 @@ def trajectories(
     runs: each an (N, 2) array of (x_cm, y_cm) or a tuple (x_cm, y_cm) of 1-D arrays; NaN
     breaks a line. Run colors go along viridis from the first run (dark) to the last (green),
     so drift over runs (wheel wear) shows. reference_path: polylines in the same forms, or one
-    (N, 2) array. Each run's last finite point is marked.
+    (N, 2) array. Each run's last finite point is marked, and the start (the reference path's
+    first point, else the first run's) by a hollow circle.
     """
     where = "trajectories"
     if isinstance(runs, np.ndarray) and runs.ndim == 2:
@@ -235,10 +236,31 @@ def trajectories(
             label="end points" if k == 0 else None,
             zorder=3.0,
         )
+    start = _start_point(refs) or _start_point(lines)
+    if start is not None:
+        ax.scatter(
+            [start[0]],
+            [start[1]],
+            color="white",
+            edgecolor="black",
+            edge_width_px=1.5,
+            size_px=11,
+            label="start",
+            zorder=3.5,
+        )
     if not any_data:
         _no_data(ax, "no trajectory data")
     ax.legend("best")
     return fig.save(path)
+
+
+def _start_point(lines: list[tuple[np.ndarray, np.ndarray]]) -> Point | None:
+    """The first finite point of the first polyline that has one."""
+    for x, y in lines:
+        ok = np.flatnonzero(finite_pairs(x, y))
+        if ok.size:
+            return float(x[ok[0]]), float(y[ok[0]])
+    return None
 
 
 def _unit_for(name: str) -> str:
