@@ -2,15 +2,17 @@
 
 Parameters: the seven numeric error sources of ``[errors]`` (placement position and heading
 sigmas, slip per acceleration, random slip, wear per run, diameter mismatch, wheelbase error);
-pulse quantization stays on. The magnitudes are searched in log space, the two signed ones
-(diameter mismatch, wheelbase error) with their sign free.
+pulse quantization stays on. Magnitudes are kept >= 0; diameter mismatch and wheelbase error
+are signed.
 
-Objective, for 30 runs of each maneuver with seed 0 (the reference trial): the sum over the 24
-cells of Table 2 of log(ours / paper)^2, ours being the mean absolute error beside the paper's
-mean and the sample standard deviation beside its sigma (trials/paper.py), plus a penalty of 1
-for every pair of maneuvers out of the paper's order in each of the six columns. Search:
-Nelder-Mead from a start point, restarted from its best point, on the common random numbers of
-the fixed seed (so the objective is a deterministic function of the parameters).
+Objective, for 30 runs of each maneuver with seed 0 (the reference trial, so the numbers are
+those of the committed reports): the sum over the 24 cells of Table 2 of log(ours / paper)^2,
+ours being the mean absolute error beside the paper's mean and the sample standard deviation
+beside its sigma (trials/paper.py), plus 1 for every pair of maneuvers out of the paper's
+order in each of the six columns. Method: see :func:`fit` (per-run sensitivities on common
+random numbers, a linear model of every run's errors, multi-start Nelder-Mead on the model,
+then simulate-and-correct rounds). Prints the values as TOML lines for ``[errors]`` of
+``robot/profiles/paper.toml`` and the 24 cells.
 """
 
 from __future__ import annotations
@@ -38,23 +40,6 @@ PARAMS: tuple[str, ...] = ("placement_sigma_mm", "placement_sigma_deg", "slip_pe
                            "slip_sigma", "wear_per_run", "diameter_mismatch",
                            "wheelbase_error_mm")
 SIGNED = ("diameter_mismatch", "wheelbase_error_mm")
-
-
-def errors_from_vector(base: ErrorModel, z: np.ndarray, signs: dict[str, float]) -> ErrorModel:
-    """The error model for search vector ``z`` (natural logs of the magnitudes)."""
-    values = {p: float(np.exp(v)) * signs.get(p, 1.0) for p, v in zip(PARAMS, z, strict=True)}
-    return dataclasses.replace(base, **values)
-
-
-def vector_from_errors(errors: ErrorModel) -> tuple[np.ndarray, dict[str, float]]:
-    """(log magnitudes, signs of the signed parameters) of ``errors``; zero becomes 1e-9."""
-    z, signs = [], {}
-    for p in PARAMS:
-        v = float(getattr(errors, p))
-        if p in SIGNED:
-            signs[p] = -1.0 if v < 0 else 1.0
-        z.append(math.log(max(abs(v), 1e-9)))
-    return np.array(z), signs
 
 
 def order_penalty(summary: dict[str, Any]) -> int:
@@ -113,31 +98,117 @@ def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, i
     return simplex[i], values[i]
 
 
-def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, iters: int = 120,
-        restarts: int = 2, step: float = 0.7, log: Callable[[str], None] = print
-        ) -> tuple[ErrorModel, float, dict[str, Any]]:
-    """Fit ``profile``'s error sources; returns (errors, objective, summary)."""
-    z, signs = vector_from_errors(profile.errors)
-    cache: dict[bytes, float] = {}
+STEP: dict[str, float] = {
+    "placement_sigma_mm": 0.5, "placement_sigma_deg": 0.1, "slip_per_accel_s2": 2e-6,
+    "slip_sigma": 1e-3, "wear_per_run": 1e-4, "diameter_mismatch": 1e-3,
+    "wheelbase_error_mm": 1.0,
+}
+"""The value of each parameter at which its sensitivity is measured."""
+
+
+def run_errors(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExecutor | None
+               ) -> np.ndarray:
+    """Per-run errors, shape (4 maneuvers in Table 2 order, n runs, 3: x_e, y_e, theta_e)."""
+    jobs = [Job(name, profile, name, n, seed) for name in MANEUVER_NAMES]
+    results = run_jobs(jobs, pool=pool)
+    return np.array([[(r.x_e_cm, r.y_e_cm, r.theta_e_deg) for r in results[name]]
+                     for name in MANEUVER_NAMES])
+
+
+def sensitivities(profile: RobotProfile, n: int, seed: int,
+                  pool: ProcessPoolExecutor | None) -> tuple[np.ndarray, np.ndarray]:
+    """(baseline, gradients): the per-run errors with every source off (whole pulses on), and
+    for each parameter of :data:`PARAMS` the change of every run's errors per unit of it,
+    measured with that parameter alone at :data:`STEP` on the same seeds (common random
+    numbers). Shapes (4, n, 3) and (7, 4, n, 3)."""
+    off = ErrorModel.none()
+    base = run_errors(profile.with_errors(off), n, seed, pool)
+    grads = []
+    for p in PARAMS:
+        e = run_errors(profile.with_errors(dataclasses.replace(off, **{p: STEP[p]})), n, seed,
+                       pool)
+        grads.append((e - base) / STEP[p])
+    return base, np.array(grads)
+
+
+_PAPER = np.array([[[PAPER_TABLE2[m][e][k] for e in ERRORS] for m in MANEUVER_NAMES]
+                   for k in (0, 1)])  # (mean/std, maneuver, error)
+_RANK = [MANEUVER_NAMES.index(m) for m in PAPER_ORDER]
+
+
+def cell_objective(errors: np.ndarray) -> float:
+    """The fit's objective for per-run errors of shape (4, n, 3): sum of log(ours/paper)^2
+    over the 24 cells plus the order penalty (see the module docstring)."""
+    mae = np.abs(errors).mean(axis=1)
+    std = errors.std(axis=1, ddof=1)
+    ours = np.stack((mae, std))
+    score = float((np.log(np.maximum(ours, 1e-12) / _PAPER) ** 2).sum())
+    ranked = ours[:, _RANK, :]  # (2, 4 in the paper's order, 3)
+    bad = sum(int((ranked[:, i, :] >= ranked[:, j, :]).sum())
+              for i in range(4) for j in range(i + 1, 4))
+    return score + bad
+
+
+FLOOR: dict[str, float] = {"placement_sigma_mm": 0.3, "placement_sigma_deg": 0.03}
+"""Lower bounds: a person with a marked start and a square cannot put a 20 cm robot down
+better than about 0.3 mm and 0.03 degree (one part in 2000 over its width). Without them the
+fit drives placement to zero, against the paper's first named cause."""
+
+
+def _values(z: np.ndarray, floor: dict[str, float]) -> np.ndarray:
+    """Parameter values from the search vector (in units of STEP; magnitudes made >= 0 and at
+    least ``floor``)."""
+    v = np.array([STEP[p] for p in PARAMS]) * z
+    return np.array([x if p in SIGNED else max(abs(x), floor.get(p, 0.0))
+                     for p, x in zip(PARAMS, v, strict=True)])
+
+
+def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
+        rounds: int = 3, fit_seed: int = 1, floor: dict[str, float] | None = None,
+        log: Callable[[str], None] = print) -> tuple[ErrorModel, float, dict[str, Any]]:
+    """Fit ``profile``'s error sources; returns (errors, objective, summary).
+
+    1. Sensitivities: every run's errors are, to first order, the all-off baseline plus the
+       sum of each parameter times its per-run gradient (:func:`sensitivities`); this is exact
+       for the placement sigmas, wear and random slip with common random numbers, and close
+       for the rest.
+    2. Minimise the objective of that linear model by Nelder-Mead from ``starts`` random
+       points (drawn from ``fit_seed``), cheap because no robot is simulated.
+    3. Simulate the best point, take the difference between simulation and model as a fixed
+       correction of the model, and minimise again; ``rounds`` times.
+    """
+    floor = FLOOR if floor is None else floor
     pool = make_pool()
+    try:
+        base, grads = sensitivities(profile, n, seed, pool)
+        log(f"sensitivities measured ({len(PARAMS) + 1} trial sets)")
+        rng = np.random.default_rng(fit_seed)
+        correction = np.zeros_like(base)
+        best_z = np.array([getattr(profile.errors, p) / STEP[p] for p in PARAMS])
+        best_sim = math.inf
+        best_errors = profile.errors
+        for rnd in range(rounds):
+            def model(z: np.ndarray, corr: np.ndarray = correction) -> float:
+                v = _values(z, floor)
+                return cell_objective(base + corr + np.tensordot(v, grads, axes=1))
 
-    def objective(v: np.ndarray) -> float:
-        key = np.round(v, 6).tobytes()
-        if key not in cache:
-            cache[key] = evaluate(profile.with_errors(errors_from_vector(profile.errors, v,
-                                                                          signs)), n, seed,
-                                  pool)[0]
-        return cache[key]
-
-    best, value = z, objective(z)
-    log(f"start: objective {value:.4f}")
-    for r in range(restarts):
-        best, value = nelder_mead(objective, best, step / (r + 1), iters, log)
-        log(f"restart {r}: objective {value:.4f}")
-    errors = errors_from_vector(profile.errors, best, signs)
-    final, summary = evaluate(profile.with_errors(errors), n, seed, pool)
-    pool.shutdown()
-    return errors, final, summary
+            candidates = [best_z] + [rng.uniform(-3.0, 3.0, len(PARAMS)) for _ in range(starts)]
+            found = [nelder_mead(model, z, 0.5, 300, lambda _s: None) for z in candidates]
+            z, value = min(found, key=lambda t: t[1])
+            z, value = nelder_mead(model, z, 0.1, 400, lambda _s: None)
+            v = _values(z, floor)
+            errors = dataclasses.replace(profile.errors,
+                                         **{p: float(x) for p, x in zip(PARAMS, v, strict=True)})
+            simulated = run_errors(profile.with_errors(errors), n, seed, pool)
+            sim_value = cell_objective(simulated)
+            log(f"round {rnd}: model {value:.4f}, simulated {sim_value:.4f}")
+            if sim_value < best_sim:
+                best_sim, best_errors, best_z = sim_value, errors, z
+            correction = simulated - (base + np.tensordot(v, grads, axes=1))
+        final, summary = evaluate(profile.with_errors(best_errors), n, seed, pool)
+    finally:
+        pool.shutdown()
+    return best_errors, final, summary
 
 
 def format_errors(errors: ErrorModel) -> str:
@@ -152,14 +223,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--profile", default="paper", help="start profile (name or TOML path)")
     ap.add_argument("--n", type=int, default=30, help="runs per maneuver (Table 2: 30)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--iters", type=int, default=120, help="Nelder-Mead iterations per restart")
-    ap.add_argument("--restarts", type=int, default=2)
+    ap.add_argument("--starts", type=int, default=60, help="random starts of the model fit")
+    ap.add_argument("--rounds", type=int, default=3, help="simulate-and-correct rounds")
+    ap.add_argument("--no-floor", action="store_true",
+                    help="let the placement sigmas go below FLOOR (down to zero)")
     ap.add_argument("--write-json", type=Path, help="write the fitted values and cells here")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     profile = load_profile(args.profile)
-    errors, value, summary = fit(profile, n=args.n, seed=args.seed, iters=args.iters,
-                                 restarts=args.restarts,
+    errors, value, summary = fit(profile, n=args.n, seed=args.seed, starts=args.starts,
+                                 rounds=args.rounds, floor={} if args.no_floor else None,
                                  log=lambda s: print(s, file=sys.stderr, flush=True))
     print(format_errors(errors))
     rows = cells(summary)

@@ -72,7 +72,7 @@ def plot_tasks(ts: TrialSet, out: Path, stem: str) -> list[tuple[Any, tuple[Any,
         _plot_endpoints,
         (out / f"{stem}-endpoints.png", f["x_e_cm"].to_numpy(), f["y_e_cm"].to_numpy(),
          f["theta_e_deg"].to_numpy(), f["maneuver"].tolist(),
-         f"End-point errors in the target frame, {ts.n} runs each (target at 0, 0)"))]
+         f"End-point errors (target frame), n = {ts.n} each"))]
     for name in ts.maneuvers:
         m = load_maneuver(name)
         runs = [np.column_stack((r.trace["true_x_mm"][::TRAJECTORY_STRIDE] / 10.0,
