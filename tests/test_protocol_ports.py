@@ -219,3 +219,30 @@ def test_a_dead_port_marks_its_robot_error_while_the_other_robot_goes_on() -> No
         dead.send_fast(c.GGet())
     assert live_state.error is None
     assert live_state.true == pytest.approx(in_process_square("paper", 5, 2).true_pose, abs=1e-3)
+
+
+def test_workbench_run_on_the_emulator_over_a_pty_ends_where_the_sim_ends() -> None:
+    program = os.path.join(os.path.dirname(__file__), "..", "examples", "square.cmd")
+    if not os.path.exists(program):
+        pytest.skip("examples/square.cmd is not in this tree")
+    cli = [sys.executable, "-c", "from workbench.cli import main; main()"]
+    proc, device = start_cli("robot", "serve", "--pty", "--profile", "paper", "--seed", "6",
+                             "--poll-ms", "1", "--baud", "115200")
+    try:
+        serial_run = subprocess.run(
+            [*cli, "run", program, "--robot", f"1=serial:{device}", "--profile", "paper",
+             "--seed", "6", "--json"], capture_output=True, text=True, timeout=60)
+        assert proc.wait(10) == 0  # the run closed the line
+    finally:
+        proc.kill()
+        proc.wait()
+    sim_run = subprocess.run([*cli, "run", program, "--robot", "1=sim", "--profile", "paper",
+                              "--seed", "6", "--json"], capture_output=True, text=True,
+                             timeout=60)
+    import json
+
+    assert serial_run.returncode == 0, serial_run.stderr
+    over_serial = json.loads(serial_run.stdout)["robots"]["1"]
+    in_process = json.loads(sim_run.stdout)["robots"]["1"]
+    assert over_serial == in_process
+    assert over_serial["true"] != over_serial["estimated"]  # the paper profile's errors showed

@@ -6,6 +6,7 @@ random stream for robot N and seed S) and hands it to :func:`protocol.emulator.s
 
 from __future__ import annotations
 
+import math
 import signal
 import sys
 import threading
@@ -69,7 +70,10 @@ def serve(
         raise fail("--id must be 1..255", 2)
     prof = load_profile(profile)
     sim = SimRobot(prof, robot_rng(seed, robot_id))
-    emulator = Emulator(sim, truth=not no_truth, idle_ticks=idle_ticks)
+    # a half-received packet is dropped after 50 ms without a byte (at least 5 polls)
+    rx_polls = max(5, math.ceil(50.0 / poll_ms))
+    emulator = Emulator(sim, rx_timeout_polls=rx_polls, truth=not no_truth,
+                        idle_ticks=idle_ticks)
     stop = threading.Event()
 
     def _stop(signum: int, frame: object) -> None:

@@ -66,6 +66,7 @@ class SerialRobot:
         self._status_after = -1  # value of _changes when the last status word was read
         self._idle = False
         self._truth = True  # until the robot shows it has no Y query
+        self._precise_at = -1  # value of _changes when the Y query last gave the poses
         self.polls = 0
         self._thread = threading.Thread(target=self._run, name=f"robot-{robot_id}-link",
                                         daemon=True)
@@ -200,7 +201,7 @@ class SerialRobot:
             pose = (report.x_mm, report.y_mm, report.theta_rad)
             if frame == "path":
                 self._path = pose
-            else:
+            elif self._precise_at != self._changes:  # keep Y's full precision while at rest
                 self._estimated = pose
             self._status = report.status_word
             self._status_after = self._changes
@@ -230,6 +231,7 @@ class SerialRobot:
             if estimated is not None:
                 self._estimated = estimated
                 self._status = status
+                self._precise_at = self._changes
             self._true = true
             if self._status & Status.IDLE and not self.outbox:
                 self._idle = True
