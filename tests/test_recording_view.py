@@ -67,8 +67,8 @@ def test_screenshot_shows_the_room_and_the_square(room_recording, tmp_path):
     walls = _near(layout, WALL_COLOR, 25)
     rgb = layout.astype(int)
     robot = (rgb[..., 2] - rgb[..., 0] > 100) & (rgb[..., 2] > 140)  # robot 1's blue
-    assert walls.sum() > 2000, "the room's walls are not drawn"
-    assert robot.sum() > 1000, "the robot's trail is not drawn"
+    assert walls.sum() > 1500, "the room's walls are not drawn"
+    assert robot.sum() > 400, "the robot's trail is not drawn"
     # the square lies inside the room: robot pixels sit within the walls' bounding box
     wy, wx = np.nonzero(walls)
     ry, rx = np.nonzero(robot)

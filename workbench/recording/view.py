@@ -119,27 +119,89 @@ def serve_web(path: Path, announce: Callable[[str], None], *, web_port: int = 0,
 
 def screenshot(path: Path, png: Path, *, window_size: str = "1280x800",
                timeout_s: float = SCREENSHOT_TIMEOUT_S) -> None:
-    """Render ``path`` headless (its stored blueprint, end state) into ``png``."""
+    """Render ``path`` headless (its stored blueprint, end state) into ``png``.
+
+    The headless viewer is started on a free port of 127.0.0.1 and asked, once it reports
+    that everything has loaded, to save a screenshot (rerun's experimental ViewerClient):
+    ``--screenshot-to`` alone shoots right after opening and, on a busy machine, can catch
+    views still loading. Without that client it falls back to ``--screenshot-to``."""
     check_recording(path)
     png = png.resolve()
     if not png.parent.is_dir():
         raise RecordingError(f"{png}: cannot write the screenshot: no directory {png.parent}")
     if png.exists():
         png.unlink()
+    try:
+        from rerun.experimental import ViewerClient
+    except ImportError:  # pragma: no cover - older or newer rerun without it
+        ViewerClient = None
+    if ViewerClient is None:  # pragma: no cover
+        _screenshot_cli(path, png, window_size, timeout_s)
+    else:
+        _screenshot_client(ViewerClient, path, png, window_size, timeout_s)
+    if not png.exists() or png.stat().st_size == 0:
+        raise RecordingError("the headless viewer wrote no screenshot")
+
+
+def _viewer_failed(proc: subprocess.Popen[bytes]) -> RecordingError:
+    err = proc.stderr.read().decode(errors="replace") if proc.stderr else ""
+    low = err.lower()
+    hint = VULKAN_HINT if "adapter" in low or "vulkan" in low else \
+        (err.strip().splitlines()[-1] if err.strip() else f"exit code {proc.returncode}")
+    return RecordingError(f"the headless viewer did not start ({hint})")
+
+
+def _screenshot_client(client_cls: type, path: Path, png: Path, window_size: str,
+                       timeout_s: float) -> None:
+    port = free_port()
+    proc = subprocess.Popen(
+        [rerun_binary(), str(path), "--headless", "--bind", "127.0.0.1", "--port", str(port),
+         "--window-size", window_size],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + timeout_s
+    try:
+        if not _wait_listening(port, proc, timeout_s):
+            _stop(proc)
+            raise _viewer_failed(proc)
+        client = client_cls(f"rerun+http://127.0.0.1:{port}/proxy")
+        while True:
+            if proc.poll() is not None:
+                raise _viewer_failed(proc)
+            try:
+                state = client.get_state()
+                ready = (not state.loading and state.views
+                         and any(r.timelines for r in state.recordings))
+            except Exception:  # not answering yet
+                ready = False
+            if ready:
+                break
+            if time.monotonic() > deadline:
+                raise RecordingError(f"the headless viewer was still loading {path} after "
+                                     f"{timeout_s:g} s; no screenshot")
+            time.sleep(0.1)
+        time.sleep(0.3)  # let the views fetch what they show
+        try:
+            client.save_screenshot(str(png))
+        except Exception as exc:
+            raise RecordingError(f"the headless viewer could not save a screenshot: "
+                                 f"{str(exc).strip().splitlines()[0] if str(exc) else exc}"
+                                 ) from None
+    finally:
+        _stop(proc)
+
+
+def _screenshot_cli(path: Path, png: Path, window_size: str,
+                    timeout_s: float) -> None:  # pragma: no cover - fallback
     proc = subprocess.Popen(
         [rerun_binary(), str(path), "--headless", "--port", "auto",
          "--window-size", window_size, "--screenshot-to", str(png)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        _, err = proc.communicate(timeout=timeout_s)
+        proc.wait(timeout=timeout_s)
     except subprocess.TimeoutExpired:
-        _stop(proc)
         raise RecordingError(f"the headless viewer took over {timeout_s:g} s; "
                              "no screenshot") from None
     finally:
         _stop(proc)
-    if not png.exists() or png.stat().st_size == 0:
-        text = err.decode(errors="replace")
-        hint = VULKAN_HINT if "adapter" in text.lower() or "vulkan" in text.lower() else \
-            (text.strip().splitlines()[-1] if text.strip() else "no output")
-        raise RecordingError(f"the headless viewer wrote no screenshot ({hint})")
+    if not png.exists():
+        raise _viewer_failed(proc)
