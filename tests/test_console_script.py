@@ -203,3 +203,14 @@ def test_end_of_input_ends_the_session_like_exit(tmp_path: Path) -> None:
     done = console("LOGON 1\nEXIT\nGET 1\n", cwd=tmp_path)
     assert done.stdout.splitlines() == ["ok", "ok: bye"]
     assert done.returncode == 0
+
+
+def test_logoff_waits_for_the_commands_still_on_the_pc(tmp_path: Path) -> None:
+    script = ("LOGON 2\nLOGON 1\n" + "GOREL 10 0 0 5\n" * 40
+              + "LOGOFF 1\nLOGON 2\nGO 0 0 0 50\nWAIT\nGGET 2\nLOGOFF 1\nGO 0 0 0 10\n")
+    lines = [x for x in console_in_process(script, cwd=tmp_path) if not x.startswith("ok: q")]
+    assert lines[2] == ("error: robot 1: 8 commands still wait on the PC for robot 1's FIFO; "
+                        "WAIT, or CANCEL 1, before LOGOFF 1")
+    # robot 2 is not held up by robot 1, and once robot 1 is done it may log off
+    assert lines[5] == "robot 2: x=50.0 cm y=0.0 cm theta=0.0 deg status=LOGON AUTO IDLE"
+    assert lines[6:] == ["ok", "ok: bye"]

@@ -381,6 +381,10 @@ class Engine:
             outbox = getattr(handle, "outbox", None)
             if outbox is not None:
                 outbox.clear()  # the master-side part of the FIFO
+        if isinstance(command, c.Logoff) and getattr(handle, "outbox", None):
+            # A logged-off robot refuses what still waits on the PC for its FIFO.
+            raise ConsoleError(f"{who}: {len(handle.outbox)} commands still wait on the PC for "
+                               f"robot {rid}'s FIFO; WAIT, or CANCEL {rid}, before LOGOFF {rid}")
         try:
             report = session.send(rid, command, in_program=False)
         except Exception as exc:
