@@ -45,8 +45,14 @@ class Port(Protocol):
     def close(self) -> None: ...
 
 
-PORT_ERRORS = (SerialException, OSError)
-"""What a failing port raises: pyserial's errors and the OS's."""
+try:
+    from termios import error as _TermiosError
+except ImportError:  # pragma: no cover - not POSIX
+    _TermiosError = OSError  # type: ignore[misc,assignment]
+
+PORT_ERRORS = (SerialException, OSError, _TermiosError)
+"""What a failing port raises: pyserial's errors, the OS's, and termios's (a flush on a pty
+whose other side has gone raises termios.error, which is not an OSError)."""
 
 READ_SLICE_S = 0.02
 """The port's own read timeout; the link loops on it up to each exchange's deadline."""

@@ -246,3 +246,32 @@ def test_workbench_run_on_the_emulator_over_a_pty_ends_where_the_sim_ends() -> N
     in_process = json.loads(sim_run.stdout)["robots"]["1"]
     assert over_serial == in_process
     assert over_serial["true"] != over_serial["estimated"]  # the paper profile's errors showed
+
+
+def test_an_emulator_killed_mid_run_is_a_closed_port_and_the_other_robot_goes_on() -> None:
+    proc, device = start_cli("robot", "serve", "--pty", "--poll-ms", "1", "--baud", "115200")
+    emu = ThreadEmulator(seed=7, robot_id=2)
+    doomed = SerialRobot(1, MasterLink(device, FAST), poll_hz=50.0)
+    live = SerialRobot(2, MasterLink(emu.device, FAST), poll_hz=50.0)
+    try:
+        assert wait_until(doomed.is_idle) and wait_until(live.is_idle)
+        for robot in (doomed, live):
+            robot.send_fast(c.Logon())
+            for cmd in SQUARE:
+                robot.queue_slow(cmd)
+        assert wait_until(lambda: doomed.latest().estimated[0] > 100.0)  # under way
+        proc.kill()  # the robot vanishes mid-run
+        assert wait_until(lambda: doomed.latest().error is not None)
+        assert wait_until(live.is_idle)
+        doomed_state, live_state = doomed.latest(), live.latest()
+    finally:
+        doomed.close()
+        live.close()
+        emu.close()
+        proc.kill()
+        proc.wait()
+    assert doomed_state.flags & Status.ERROR
+    assert doomed_state.error is not None and doomed_state.error.startswith(f"{device}: ")
+    assert ": port closed (" in doomed_state.error
+    assert live_state.error is None
+    assert live_state.true == pytest.approx(in_process_square("paper", 7, 2).true_pose, abs=1e-3)

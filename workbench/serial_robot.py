@@ -154,6 +154,9 @@ class SerialRobot:
                 self._stop.wait(min(self.feed_period_s, max(0.0, next_poll - time.monotonic())))
         except (ProtocolError, CommandRefused) as exc:
             self._fail(exc)
+        except Exception as exc:  # a bug must not kill the link silently: report it as ERROR
+            self._fail(ProtocolError(f"{self.link.url}: link worker failed: "
+                                     f"{type(exc).__name__}: {exc}"))
 
     def _fail(self, exc: Exception) -> None:
         with self._lock:
