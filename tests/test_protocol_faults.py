@@ -258,3 +258,16 @@ def test_the_square_over_a_noisy_line_ends_where_the_in_process_robot_ends() -> 
     assert true_pose == pytest.approx(local.true_pose, abs=1e-3)
     assert est_pose == pytest.approx(local.estimated_pose, abs=1e-3)
     assert emulator.ticks == round(local.time_s / profile.timing.control_period_s)
+
+
+def test_a_line_that_vanishes_at_a_set_time_is_a_closed_port_at_the_next_exchange() -> None:
+    _, _, line = fifo_line(6, FaultRates(close_after_s=0.5))
+    link = master(line)
+    polls = 0
+    with pytest.raises(LinkFault, match="memory://robot: GGET: port closed") as info:
+        while True:
+            link.pose()
+            polls += 1
+    assert info.value.reason == "port-closed"
+    assert polls > 10 and line.clock.t >= 0.5
+    assert link.stats.resends == 0  # a closed port is not retried
