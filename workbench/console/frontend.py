@@ -111,7 +111,16 @@ class Console:
                 if line is None:
                     self.engine.call(p.Verb("EXIT"))
                     break
-                if not self.handle(line):
+                try:
+                    keep = self.handle(line)
+                except KeyboardInterrupt:  # Ctrl-C outside a WAIT (an editor, the key mode)
+                    self._after_ctrl_c()
+                    self.engine.interrupt()
+                    keep = True
+                except Exception as exc:  # never a traceback: a terminal or file gone, ...
+                    self.emit(f"error: {type(exc).__name__}: {exc}; the session goes on")
+                    keep = True
+                if not keep:
                     break
         finally:
             if self.painter is not None:
