@@ -3,12 +3,14 @@ report can say which source drives which error (paper section 5's discussion, me
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
 
 from robot.profile import ErrorModel, RobotProfile
 from trials.batch import Job
+from trials.simrun import RunResult
 from trials.stats import ERRORS
 
 SOURCES: tuple[str, ...] = ErrorModel.SOURCES
@@ -19,12 +21,33 @@ def ablation_label(source: str, maneuver: str) -> str:
     return f"only:{source}:{maneuver}"
 
 
+def draws_nothing(errors: ErrorModel) -> bool:
+    """True when runs under ``errors`` are all the same: no placement error, no random slip
+    and no wear (the run index does not matter), so one run stands for every run."""
+    return (errors.placement_sigma_mm == 0 and errors.placement_sigma_deg == 0
+            and errors.slip_sigma == 0 and errors.wear_per_run == 0)
+
+
 def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int
                   ) -> list[Job]:
     """One job per (error source, maneuver): ``profile`` with only that source on, the same
-    seeds and run indexes as the full trial."""
-    return [Job(ablation_label(src, name), profile.with_errors(profile.errors.only(src)),
-                name, n, seed) for src in SOURCES for name in maneuvers]
+    seeds and run indexes as the full trial. A source whose runs are all alike
+    (:func:`draws_nothing`: diameter, wheelbase, whole pulses) gets one run; see
+    :func:`expand`."""
+    jobs = []
+    for src in SOURCES:
+        only = profile.with_errors(profile.errors.only(src))
+        count = 1 if draws_nothing(only.errors) else n
+        jobs += [Job(ablation_label(src, name), only, name, count, seed) for name in maneuvers]
+    return jobs
+
+
+def expand(runs: list[RunResult], n: int) -> list[RunResult]:
+    """``n`` runs from a job that ran once because all its runs are alike (run indexes 0..n-1;
+    the one run repeated); a full list is returned as it is."""
+    if len(runs) >= n:
+        return runs
+    return [dataclasses.replace(runs[0], run=i) for i in range(n)]
 
 
 def dominant_sources(ablation: dict[str, dict[str, Any]], maneuver: str, err: str,

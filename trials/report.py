@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
@@ -206,10 +207,11 @@ def summary_json(ts: TrialSet) -> dict[str, Any]:
     return rounded(ts.summary, 4)
 
 
-def write_reports(ts: TrialSet, out: Path, spec: str, pool: Executor | None = None
-                  ) -> list[Path]:
+def write_reports(ts: TrialSet, out: Path, spec: str, pool: Executor | None = None,
+                  while_plotting: Callable[[], None] | None = None) -> list[Path]:
     """Write every file of the report into ``out`` (created); returns them, the Markdown
-    report first."""
+    report first. With a ``pool`` the plots are drawn there while this process writes the
+    text files and then calls ``while_plotting`` (e.g. to write a recording)."""
     out.mkdir(parents=True, exist_ok=True)
     stem = stem_for(spec)
     futures = None
@@ -224,6 +226,8 @@ def write_reports(ts: TrialSet, out: Path, spec: str, pool: Executor | None = No
     md.write_text(to_markdown(doc), encoding="utf-8")
     page = out / f"{stem}.html"
     page.write_text(to_html(doc), encoding="utf-8")
+    if while_plotting is not None:
+        while_plotting()
     plots = ([f.result() for f in futures] if futures is not None
              else draw_plots(ts, out, stem))
     return [md, page, csv, js, *plots]

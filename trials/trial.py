@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from robot.profile import RobotProfile
-from trials.ablation import SOURCES, ablation_jobs, ablation_label
+from trials.ablation import SOURCES, ablation_jobs, ablation_label, expand
 from trials.batch import Job, Progress, run_jobs
 from trials.simrun import RunResult
 from trials.stats import runs_frame, summarize
@@ -75,7 +75,8 @@ def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
     abl: dict[str, dict[str, Any]] = {}
     if ablation:
         for src in SOURCES:
-            part = [r for name in names for r in results[ablation_label(src, name)]]
+            part = [r for name in names
+                    for r in expand(results[ablation_label(src, name)], abl_n)]
             abl[src] = summarize_runs(part, names)[1]
     return TrialSet(profile_name or profile.name, seed, n, names, runs, frame, summary, abl,
                     abl_n)

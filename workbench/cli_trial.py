@@ -238,6 +238,8 @@ def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str
     names = resolve_names(maneuver)
     prof = load_profile(profile)
     with make_pool() as pool:
+        pool.submit(int).result()  # start the workers before the import thread below
+        _preload(["pandas"] + (["rerun", "rerun.blueprint"] if save else []))
         if spec == "sim":
             ts = run_trial_set(prof, names, n, seed, profile_name=profile, ablation=ablation,
                                record_first=n if save else PLOTTED_RUNS, pool=pool,
@@ -246,8 +248,24 @@ def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str
             runs = _run_serial(robot, names, n, profile, seed, progress)
             frame, summary = summarize_runs(runs, names)
             ts = TrialSet(profile, seed, n, names, runs, frame, summary, robot=spec)
-        files = write_reports(ts, out, maneuver, pool=pool)
-    if save is not None:
-        save.parent.mkdir(parents=True, exist_ok=True)
-        save_recording(ts, save, maneuver)
+
+        def record() -> None:
+            if save is not None:
+                save.parent.mkdir(parents=True, exist_ok=True)
+                save_recording(ts, save, maneuver)
+
+        files = write_reports(ts, out, maneuver, pool=pool, while_plotting=record)
     return ts, files
+
+
+def _preload(modules: list[str]) -> None:
+    """Import heavy modules in a background thread while the workers simulate (the main
+    thread only waits then); an import in the main thread waits for it on the module lock."""
+    import importlib
+    import threading
+
+    def load() -> None:
+        for name in modules:
+            importlib.import_module(name)
+
+    threading.Thread(target=load, name="preload", daemon=True).start()
