@@ -168,6 +168,14 @@ def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | Non
 # ---------------------------------------------------------------------- rows
 
 
+def _f64(values: np.ndarray) -> Any:
+    """A float64 arrow array: AnyValues takes it as is (a numpy array it converts element
+    by element in Python, thousands of times slower)."""
+    import pyarrow as pa
+
+    return pa.array(np.asarray(values, dtype=np.float64))
+
+
 def send_poses(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray,
                theta_rad: np.ndarray, *, arrow_cm: float,
                body_cm: tuple[float, float] | None = None) -> None:
@@ -179,9 +187,8 @@ def send_poses(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np
     cols = [
         *rr.Points2D.columns(positions=xy),
         *rr.Arrows2D.columns(origins=xy, vectors=heading_vectors(theta_rad, arrow_cm)),
-        *rr.AnyValues.columns(x_cm=np.asarray(x_cm, dtype=np.float64),
-                              y_cm=np.asarray(y_cm, dtype=np.float64),
-                              theta_deg=np.degrees(np.asarray(theta_rad, dtype=np.float64))),
+        *rr.AnyValues.columns(x_cm=_f64(x_cm), y_cm=_f64(y_cm),
+                              theta_deg=_f64(np.degrees(theta_rad))),
     ]
     if body_cm is not None:
         cols.extend(rr.LineStrips2D.columns(
@@ -212,7 +219,7 @@ def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
     cols = [
         *rr.LineStrips2D.columns(strips=rays).partition(lengths),
         *rr.Points2D.columns(positions=echo_xy_cm[valid]).partition(lengths),
-        *rr.AnyValues.columns(range_cm=np.asarray(range_cm, dtype=np.float64)),
+        *rr.AnyValues.columns(range_cm=_f64(range_cm)),
     ]
     rec.send_columns(entity, indexes=idx, columns=cols)
 

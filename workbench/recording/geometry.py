@@ -91,39 +91,46 @@ def heading_vectors(theta_rad: np.ndarray, length_cm: float) -> np.ndarray:
 class Trail:
     """The path a robot has driven, thinned so a long session stays small.
 
-    A point is kept when it lies at least ``step_cm`` from the last kept one; the newest point
-    is always the last of :meth:`points`, so the trail ends at the robot's latest pose. When
-    more than ``max_points`` are kept, every other one is dropped and the step doubles.
+    A point is kept each time the distance travelled along the trail passes another multiple
+    of ``step_cm``; the newest point is always the last of :meth:`points`, so the trail ends
+    at the robot's latest pose. When more than ``max_points`` are kept, every other one is
+    dropped and the step doubles.
     """
 
-    def __init__(self, step_cm: float = 0.5, max_points: int = 20_000) -> None:
+    def __init__(self, step_cm: float = 1.0, max_points: int = 20_000) -> None:
         self.step_cm = step_cm
         self.max_points = max_points
-        self._kept: list[tuple[float, float]] = []
-        self._last: tuple[float, float] | None = None
+        self._kept = np.zeros((0, 2))
+        self._last: np.ndarray | None = None
+        self._travel_cm = 0.0  # along the trail, up to the last point seen
 
     def extend(self, x_cm: np.ndarray, y_cm: np.ndarray) -> None:
         """Add positions (1-D arrays, cm) in time order."""
         if len(x_cm) == 0:
             return
-        step2 = self.step_cm ** 2
-        kept = self._kept
-        lx, ly = kept[-1] if kept else (math.inf, math.inf)
-        for x, y in zip(x_cm.tolist(), y_cm.tolist(), strict=True):
-            if (x - lx) ** 2 + (y - ly) ** 2 >= step2:
-                kept.append((x, y))
-                lx, ly = x, y
-        self._last = (float(x_cm[-1]), float(y_cm[-1]))
+        pts = np.column_stack([x_cm, y_cm]).astype(np.float64)
+        prev = self._last if self._last is not None else pts[:1]
+        steps = np.hypot(*np.diff(np.vstack([prev, pts]), axis=0).T)
+        travel = self._travel_cm + np.cumsum(steps)
+        bins = np.floor(travel / self.step_cm)
+        before = np.floor(self._travel_cm / self.step_cm)
+        keep = np.diff(np.concatenate([[before], bins])) > 0
+        if self._last is None:
+            keep[0] = True
+        self._kept = np.vstack([self._kept, pts[keep]])
+        self._last = pts[-1]
+        self._travel_cm = float(travel[-1])
         while len(self._kept) > self.max_points:
             self._kept = self._kept[::2]
             self.step_cm *= 2.0
 
     def points(self) -> np.ndarray:
         """(k, 2) cm, ending at the newest position."""
-        pts = list(self._kept)
-        if self._last is not None and (not pts or pts[-1] != self._last):
-            pts.append(self._last)
-        return np.array(pts, dtype=np.float64).reshape(-1, 2)
+        if self._last is None:
+            return np.zeros((0, 2))
+        if len(self._kept) and np.array_equal(self._kept[-1], self._last):
+            return self._kept.copy()
+        return np.vstack([self._kept, self._last[None, :]])
 
 
 # ---------------------------------------------------------------------- reference paths

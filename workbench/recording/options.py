@@ -4,12 +4,14 @@ the one call that turns them into a recorder."""
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from workbench.recording import DEFAULT_CONNECT_URL
-from workbench.recording.recorder import SessionRecorder, connect_url
+
+if TYPE_CHECKING:
+    from workbench.recording.recorder import SessionRecorder
 
 SaveOption = Annotated[Path | None, typer.Option(
     "--save", help="Record the session to this Rerun file (.rrd).", metavar="FILE.rrd")]
@@ -26,6 +28,8 @@ def recorder_from_options(save: Path | None, spawn: bool, connect: str | None,
     ``RecordingError`` when a file can't be written or no viewer listens)."""
     if save is None and not spawn and connect is None:
         return None
+    from workbench.recording.recorder import SessionRecorder, connect_url  # numpy: lazily
+
     return SessionRecorder.open(save=save, spawn=spawn,
                                 connect=None if connect is None else connect_url(connect),
                                 name=name)
