@@ -135,12 +135,12 @@ def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | Non
     length, width = body_cm if body_cm else (24.0, 22.0)
     e = robot_entity
     rec.log(e(robot_id, "true"), rr.Points2D.from_fields(
-        radii=1.5, colors=col, labels=[f"robot {robot_id}"], show_labels=True,
-        draw_order=40.0), static=True)
+        radii=1.5, colors=col, draw_order=40.0), static=True)
     rec.log(e(robot_id, "true"), rr.LineStrips2D.from_fields(
         radii=0.8, colors=col, draw_order=40.0), static=True)
     rec.log(e(robot_id, "true"), rr.Arrows2D.from_fields(
-        radii=1.0, colors=col, draw_order=41.0), static=True)
+        radii=1.0, colors=col, labels=[f"robot {robot_id}"], show_labels=True,
+        draw_order=41.0), static=True)
     est = _light(col, 230)
     rec.log(e(robot_id, "estimate"), rr.Points2D.from_fields(
         radii=max(width, length) * 0.12, colors=est, draw_order=45.0), static=True)
