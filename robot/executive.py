@@ -151,6 +151,7 @@ class Executive:
         """
         if isinstance(command, c.Logon):
             self.logged_on = True
+            self.error_message = None  # logging on again acknowledges an ERROR
             return None
         if not self.logged_on:
             raise WrongMode(f"{command.mnemonic} refused: the robot is not logged on (LOGON first)")
@@ -255,6 +256,11 @@ class Executive:
 
     def _moving(self) -> bool:
         return self.cmd_left_mm_s != 0.0 or self.cmd_right_mm_s != 0.0
+
+    @property
+    def at_rest(self) -> bool:
+        """True when both wheel commands are zero."""
+        return not self._moving()
 
     # ------------------------------------------------------------------ planning
 
@@ -440,7 +446,9 @@ class Executive:
         remaining_rad = spin.target_rad - self.theta_rad
         arc_mm = abs(remaining_rad) * 0.5 * self._wheelbase_mm
         speed = self.speed_mm_s
-        if arc_mm <= REST_TOLERANCE_MM * 0.5:
+        # Opposite pulses on both wheels turn the robot by 1 mm of arc at a time, so a
+        # tolerance of half that is always met: tighter, it could rock about the target.
+        if arc_mm <= REST_TOLERANCE_MM:
             self.speed_mm_s = 0.0
             if not self._moving():
                 self.motion = None

@@ -126,3 +126,13 @@ def test_velocity_sets_the_cruise_speed_of_the_next_path():
     cols = r.telemetry.columns()
     assert 0.5 * (cols["cmd_left_mm_s"] + cols["cmd_right_mm_s"]).max() == pytest.approx(
         800.0, abs=1.0)
+
+
+def test_spin_after_a_path_ends_instead_of_rocking_about_its_target():
+    r = robot()
+    r.submit(c.Go(0, 0, 0, 1000))
+    assert r.run_until_idle(30)
+    start = r.true_pose[2]
+    r.submit(c.Spin(D(90)))
+    assert r.run_until_idle(10)
+    assert abs(math.degrees(r.true_pose[2] - start) - 90.0) < 0.5

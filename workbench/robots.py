@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 from robot.commands import Command
-from robot.errors import FifoFull
+from robot.errors import CommandRefused, FifoFull
 from robot.executive import PoseReport
 from robot.frames import Pose
 from robot.sim import SimRobot
@@ -77,11 +77,18 @@ class SimHandle:
         self._feed()
 
     def _feed(self) -> None:
+        """Move queued commands into the robot's FIFO while it has room. A command the robot
+        refuses (e.g. it was logged off) puts the robot in ERROR with the reason; it and the
+        commands behind it stay queued, so nothing is lost, until LOGON acknowledges it."""
         ex = self.robot.executive
-        while self.outbox and ex.fifo.free > 0:
+        while self.outbox and ex.fifo.free > 0 and ex.error_message is None:
             try:
                 self.robot.submit(self.outbox[0])
             except FifoFull:  # pragma: no cover - guarded by fifo.free
+                break
+            except CommandRefused as exc:
+                ex.fail(f"robot {self.robot_id} refused queued {self.outbox[0].mnemonic}: "
+                        f"{exc}; {len(self.outbox)} command(s) wait on the PC")
                 break
             self.outbox.popleft()
 
@@ -97,8 +104,12 @@ class SimHandle:
             self._feed()
 
     def is_idle(self) -> bool:
-        """Outbox empty and the robot at rest with nothing to do."""
-        return not self.outbox and self.robot.executive.is_idle
+        """Outbox empty and the robot at rest with nothing to do; also True in ERROR at rest
+        (nothing more will happen until the error is acknowledged)."""
+        ex = self.robot.executive
+        if ex.error_message is not None:
+            return ex.at_rest
+        return not self.outbox and ex.is_idle
 
     def latest(self) -> RobotState:
         """The robot's state now."""
