@@ -193,3 +193,51 @@ def _wait_port(port: int, timeout_s: float = 20.0) -> None:
         except OSError:
             time.sleep(0.1)
     raise AssertionError(f"nothing listens on port {port}")
+
+
+@pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
+                    reason="a display is available: --spawn would open a real window")
+def test_spawn_without_a_display_says_so(tmp_path):
+    env = {k: v for k, v in ENV.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    if _listening(9876):
+        pytest.skip("a viewer already listens on the default port 9876")
+    done = subprocess.run(["workbench", "run", str(SQUARE), "--spawn"], capture_output=True,
+                          text=True, timeout=120, env=env, cwd=ROOT)
+    assert done.returncode == 1
+    assert "cannot start the Rerun viewer: no display" in done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_a_viewer_that_goes_away_mid_run_is_an_error_but_the_file_is_whole(tmp_path):
+    from workbench.recording.view import rerun_binary
+
+    port = _free_port()
+    server = subprocess.Popen([rerun_binary(), "--serve-grpc", "--bind", "127.0.0.1",
+                               "--port", str(port)], stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL, env=ENV)
+    path = tmp_path / "gone.rrd"
+    try:
+        _wait_port(port)
+        run = subprocess.Popen(["workbench", "run", str(SQUARE), "--realtime", "--connect",
+                                str(port), "--save", str(path)], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+        time.sleep(2.0)
+        server.terminate()
+        server.wait(timeout=10)
+        _, err = run.communicate(timeout=90)
+    finally:
+        for proc in (server, locals().get("run")):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    assert run.returncode == 1
+    assert "the recording could not be sent everywhere" in err
+    assert "Traceback" not in err
+    assert verify(path).returncode == 0
+
+
+def _listening(port: int) -> bool:
+    import socket
+
+    with socket.socket() as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0

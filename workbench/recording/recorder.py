@@ -133,8 +133,7 @@ class SessionRecorder:
         if save is not None:
             sinks.append(rr.FileSink(str(save)))
         if spawn:
-            url = spawn_viewer(rec)
-            sinks.append(rr.GrpcSink(url))
+            sinks.append(rr.GrpcSink(spawn_viewer()))
         if connect is not None:
             check_listening(connect)
             sinks.append(rr.GrpcSink(connect))
@@ -384,8 +383,16 @@ class SessionRecorder:
             if self.session is not None:
                 _remove(self.session.step_hooks, self._on_step)
                 _remove(self.session.listeners, self._on_entry)
-            self.rec.flush(timeout_sec=10.0)
+            failure: Exception | None = None
+            try:
+                self.rec.flush(timeout_sec=10.0)
+            except Exception as exc:  # a viewer that went away: rerun raises RuntimeError
+                failure = exc
             self.rec.disconnect()
+            if failure is not None:
+                first = str(failure).strip().splitlines()[0] if str(failure).strip() else \
+                    type(failure).__name__
+                raise RecordingError(f"the recording could not be sent everywhere: {first}")
 
     def __enter__(self) -> SessionRecorder:
         return self
@@ -460,24 +467,16 @@ def check_listening(url: str, timeout_s: float = 1.0) -> None:
         ) from None
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on now."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+def spawn_viewer() -> str:
+    """A native viewer to stream to: the one already listening on the default port, or a new
+    one started there (detached: it stays open after the session). Returns its URL;
+    :class:`RecordingError` when it cannot start (no display, no viewer binary)."""
+    from workbench.recording.view import start_viewer
 
-
-def spawn_viewer(rec: Any) -> str:
-    """Start a native viewer for ``rec`` on the default port (or a free one when that is
-    taken) and return its URL; :class:`RecordingError` when it can't start."""
     try:
         with socket.create_connection(("127.0.0.1", 9876), timeout=0.3):
-            return DEFAULT_CONNECT_URL  # a viewer is already listening there
+            return DEFAULT_CONNECT_URL
     except OSError:
         pass
-    port = 9876
-    try:
-        rec.spawn(port=port, connect=False)
-    except Exception as exc:  # rerun raises plain exceptions here
-        raise RecordingError(f"cannot start the Rerun viewer: {exc}") from None
-    return f"rerun+http://127.0.0.1:{port}/proxy"
+    start_viewer(9876)
+    return DEFAULT_CONNECT_URL

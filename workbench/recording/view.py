@@ -68,6 +68,30 @@ def open_viewer(path: Path) -> None:
                              "try --web, or --screenshot PNG)")
 
 
+def start_viewer(port: int, *, timeout_s: float = 15.0) -> None:
+    """Start a native viewer listening on ``port``, in its own session so that it stays open
+    after the workbench ends; :class:`RecordingError` when it does not come up (it binds its
+    port before opening a window, so it must also still be running a moment later)."""
+    import tempfile
+
+    with tempfile.TemporaryFile() as log:  # the child keeps its own copy of the descriptor
+        proc = subprocess.Popen([rerun_binary(), "--port", str(port)],
+                                stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
+        up = _wait_listening(port, proc, timeout_s)
+        if up:
+            try:
+                proc.wait(timeout=1.5)
+            except subprocess.TimeoutExpired:
+                return  # still running: it opened its window
+        _stop(proc)
+        log.seek(0)
+        lines = [ln for ln in log.read().decode(errors="replace").splitlines() if ln.strip()]
+    why = lines[-1].strip() if lines else f"exit code {proc.returncode}"
+    if "DISPLAY" in why:
+        why = "no display (use --save and `workbench view FILE --web`, or --connect)"
+    raise RecordingError(f"cannot start the Rerun viewer: {why}")
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that nothing listens on now."""
     with socket.socket() as s:
