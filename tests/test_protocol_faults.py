@@ -143,7 +143,7 @@ def test_ten_thousand_exchanges_at_one_percent_corruption_lose_and_double_nothin
     assert [type(x) for x in robot.done] == [type(x) for x in sent]
     # values: the paper's checksum is an 8-bit sum, blind to two damaged bytes whose changes
     # cancel (a flip up and a flip down of the same bit, a drop and an equal inserted byte);
-    # at this noise about 1 command in 10,000 arrives with such a value (the report's figure)
+    # at this noise about 1 command in 11,000 arrives with such a value (docs/protocol.md)
     altered = [(k, a, b) for k, (a, b) in enumerate(zip(sent, robot.done, strict=True))
                if to_packet(a) != to_packet(b)]
     print(f"altered values passed by the 8-bit sum: {len(altered)} of {len(sent)}: {altered}")
