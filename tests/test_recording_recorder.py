@@ -192,3 +192,33 @@ def test_trail_thins_but_ends_at_the_newest_point():
     assert pts[-1] == pytest.approx([200.3, 0.1])
     assert pts[0] == pytest.approx([0.0, 0.0])
     assert trail.step_cm > 1.0  # the cap doubled the step
+
+
+def test_a_layout_changed_mid_session_replaces_the_old_one(tmp_path):
+    from workbench.layout import Circle, Layout, Segment
+
+    session = make_session(["1=sim"], profile="ideal", seed=0)
+    session.layout = Layout("first", (Segment(1, 0, -50, 300, -50), Circle(2, 100, 80, 10)))
+    path = tmp_path / "relayout.rrd"
+    recorder = SessionRecorder.open(save=path)
+    recorder.attach(session)
+    try:
+        session.execute([(1, c.Logon()), (1, c.Go(300.0, 0.0, 0.0, 0.0))])
+        session.layout = Layout("second", (Segment(1, -20, 60, 200, 60),))
+        session.execute([(1, c.Go(600.0, 0.0, 0.0, 0.0))])
+    finally:
+        recorder.close()
+    rec = open_recording(path)
+
+    def static(entity: str, column: str):
+        import pyarrow as pa
+
+        chunks = rec.store.stream().filter(content=entity).to_chunks()
+        tables = [pa.Table.from_batches([ch.to_record_batch()]) for ch in chunks]
+        values = [t.column(column).to_pylist()[-1] for t in tables if column in t.schema.names]
+        return values[-1]
+
+    walls = static("/world/layout/walls", "LineStrips2D:strips")
+    assert walls == [[[-20.0, 60.0], [200.0, 60.0]]]
+    assert static("/world/layout/pillars", "Points2D:positions") == []
+    assert static("/world/layout", "layout_name") == ["second"]

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from workbench.recording.geometry import (
+    LayoutDrawing,
     body_outlines,
     heading_vectors,
     layout_drawing,
@@ -100,30 +101,32 @@ def log_world_frame(rec: Any) -> None:
         rec.log(path, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
 
 
-def log_layout(rec: Any, layout: Any) -> None:
-    """``world/layout`` (static): walls, obstacles, labels and named poses, in cm."""
+def log_layout(rec: Any, layout: Any, *, replace: bool = False) -> None:
+    """``world/layout`` (static): walls, obstacles, labels and named poses, in cm. With
+    ``replace`` (a session whose layout changed, or was removed: ``layout`` None) every
+    part is written, empty ones too, so nothing of the old layout stays."""
     import rerun as rr
 
-    d = layout_drawing(layout)
-    if d.walls:
+    d = layout_drawing(layout) if layout is not None else LayoutDrawing()
+    if d.walls or replace:
         rec.log(f"{LAYOUT}/walls", rr.LineStrips2D(d.walls, radii=WALL_RADIUS_CM,
                                                    colors=WALL_COLOR, draw_order=10.0),
                 static=True)
-    if len(d.pillar_r):
+    if len(d.pillar_r) or replace:
         rec.log(f"{LAYOUT}/pillars", rr.Points2D(d.pillar_xy, radii=d.pillar_r,
                                                  colors=OBSTACLE_COLOR, draw_order=5.0),
                 static=True)
-    if d.label_text:
+    if d.label_text or replace:
         rec.log(f"{LAYOUT}/labels", rr.Points2D(d.label_xy, radii=0.8, colors=LABEL_COLOR,
                                                 labels=d.label_text, show_labels=True),
                 static=True)
-    if d.pose_names:
+    if d.pose_names or replace:
         rec.log(f"{LAYOUT}/poses", rr.Arrows2D(origins=d.pose_xy, vectors=d.pose_dir * 15.0,
                                                radii=0.8, colors=LABEL_COLOR,
                                                labels=d.pose_names, show_labels=True),
                 static=True)
-    name = getattr(layout, "name", "")
-    rec.log(LAYOUT, rr.AnyValues(layout_name=name or "(unnamed)"), static=True)
+    name = "(none)" if layout is None else getattr(layout, "name", "") or "(unnamed)"
+    rec.log(LAYOUT, rr.AnyValues(layout_name=name), static=True)
 
 
 def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | None) -> None:

@@ -112,6 +112,7 @@ class SessionRecorder:
         self._last_flush_wall = time.monotonic()
         self._closed = False
         self._total_rows = 0
+        self._layout: Any = None
 
     # ------------------------------------------------------------------ opening
 
@@ -153,6 +154,7 @@ class SessionRecorder:
         self.live = bool(session.realtime)
         self._note_clock(session.now_s)
         ent.log_world_frame(self.rec)
+        self._layout = session.layout
         if session.layout is not None:
             ent.log_layout(self.rec, session.layout)
         for rid, handle in sorted(session.handles.items()):
@@ -189,6 +191,9 @@ class SessionRecorder:
         if self._closed:
             return
         self._note_clock(session.now_s)
+        if session.layout is not self._layout:  # the console loaded another layout
+            self._layout = session.layout
+            ent.log_layout(self.rec, session.layout, replace=True)
         due = False
         threshold = max(self.batch_rows, self._total_rows // 16)
         for rid, handle in session.handles.items():
