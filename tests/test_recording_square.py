@@ -149,3 +149,21 @@ def test_telemetry_goes_out_in_batches_not_per_tick(square):
     trail = entity_table(open_recording(path), "world/robots/1/trail")
     assert rows.num_rows == ticks
     assert trail.num_rows <= ticks // 200 + 2  # one trail per batch, not per tick
+
+
+def test_recording_carries_its_blueprint(square):
+    import pyarrow as pa
+    import rerun.chunk as rc
+
+    path, _ = square
+    reader = rc.RrdReader(str(path))
+    blueprints = reader.blueprints()
+    assert blueprints and blueprints[-1].application_id == "workbench"
+    store = reader.store(store=blueprints[-1])
+    classes = []
+    for chunk in store.stream().to_chunks():
+        table = pa.Table.from_batches([chunk.to_record_batch()])
+        if "ViewBlueprint:class_identifier" in table.schema.names:
+            classes += [v[0] for v in table.column("ViewBlueprint:class_identifier").to_pylist()]
+    assert sorted(classes) == ["2D", "TextLog", "TimeSeries"]
+    assert "/time_panel" in store.schema().entity_paths()
