@@ -17,7 +17,8 @@ class Plant:
     """The true body of one robot.
 
     ``run_index`` counts the runs this robot has driven before (wheel wear grows with it).
-    All randomness comes from ``rng``; with no slip noise the plant draws nothing.
+    All randomness comes from ``rng``; with no slip noise the plant draws nothing, and a body
+    at rest draws nothing either, so how long a robot idles never shifts its random stream.
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
@@ -52,7 +53,9 @@ class Plant:
         period = self.period_s
         travel_left = pulses_left * self.mm_per_pulse_left
         travel_right = pulses_right * self.mm_per_pulse_right
-        if self._slip_per_accel or self._slip_sigma:
+        if (self._slip_per_accel or self._slip_sigma) and (pulses_left or pulses_right
+                                                            or self._last_cmd_left
+                                                            or self._last_cmd_right):
             cmd_left = travel_left / period
             cmd_right = travel_right / period
             accel_left = abs(cmd_left - self._last_cmd_left) / period

@@ -36,6 +36,7 @@ def run(
         help="Workspace layout (JSON): drawn in the recording, seen by the sonar.")] = None,
     start: Annotated[str | None, typer.Option(
         help="Put the simulated robots down at this named pose of the layout.")] = None,
+    baud: Annotated[int, typer.Option(help="Line speed of serial robots (8N1).")] = 9600,
 ) -> None:
     """Run PROGRAM and report where each robot ended."""
     from interpreter import ProgramError, ProgramRuntimeError, format_all
@@ -57,7 +58,7 @@ def run(
     from workbench.recording.signals import terminate_as_interrupt
 
     session = make_session(robot or [], profile=profile, seed=seed, max_s=max_s,
-                           realtime=realtime, layout=layout, start=start)
+                           realtime=realtime, layout=layout, start=start, baud=baud)
     recorder = None
     try:
         with terminate_as_interrupt():

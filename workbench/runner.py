@@ -37,12 +37,14 @@ def robot_rng(seed: int, robot_id: int) -> np.random.Generator:
 
 
 def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = False,
-                 max_s: float = 3600.0, layout: Path | None = None, start: str | None = None
-                 ) -> Session:
+                 max_s: float = 3600.0, layout: Path | None = None, start: str | None = None,
+                 baud: int = 9600) -> Session:
     """A session with the robots of ``specs``. With no specs every robot a program names is
     simulated (robot 1 from the start). ``layout`` is a layout file: drawn in recordings and
     seen by the simulated robots' sonar; ``start`` names one of its poses, where simulated
-    robots are put down (else at the origin)."""
+    robots are put down (else at the origin). ``baud`` is the line speed of serial robots."""
+    if baud <= 0:
+        raise UsageError(f"--baud {baud}: must be a positive line speed, e.g. 9600")
     prof = load_profile(profile)
     room = None
     obstacles = None
@@ -70,9 +72,11 @@ def make_session(specs: list[str], *, profile: str, seed: int, realtime: bool = 
         if spec == "sim":
             handles[rid] = simulated(rid)
         else:
+            from protocol.link import LinkConfig
             from workbench.serial_robot import SerialRobot
 
-            handles[rid] = SerialRobot.open(rid, spec.removeprefix("serial:"))
+            handles[rid] = SerialRobot.open(rid, spec.removeprefix("serial:"),
+                                            LinkConfig(baud=baud))
             realtime = True
     return Session(handles, period_s=prof.timing.control_period_s, realtime=realtime,
                    max_s=max_s, layout=room, factory=None if specs else simulated)
