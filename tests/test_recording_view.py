@@ -102,3 +102,14 @@ def test_web_viewer_is_served_on_localhost_and_stops_with_the_command(room_recor
     for port in (web_port, grpc_port):  # the viewer process it started is gone too
         with socket.socket() as s:
             assert s.connect_ex(("127.0.0.1", port)) != 0, f"port {port} still open"
+
+
+@pytest.mark.skipif(bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")),
+                    reason="a display is available: the native viewer would open")
+def test_the_native_viewer_without_a_display_says_what_to_do_instead(room_recording):
+    env = {k: v for k, v in ENV.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    done = subprocess.run(["workbench", "view", str(room_recording)], capture_output=True,
+                          text=True, timeout=120, env=env)
+    assert done.returncode == 1
+    assert "no display? try --web, or --screenshot PNG" in done.stderr
+    assert "Traceback" not in done.stderr

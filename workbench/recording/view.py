@@ -36,6 +36,12 @@ def rerun_binary() -> str:
     return str(exe)
 
 
+def viewer_env() -> dict[str, str]:
+    """The environment for viewer processes: rerun's own log kept to errors unless RUST_LOG
+    says otherwise (its INFO lines would bury the workbench's messages)."""
+    return {**os.environ, "RUST_LOG": os.environ.get("RUST_LOG", "error")}
+
+
 def check_recording(path: Path) -> None:
     """Raise :class:`RecordingError` unless ``path`` is a readable recording."""
     from workbench.recording.replay import open_recording
@@ -58,7 +64,8 @@ def _stop(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
 def open_viewer(path: Path) -> None:
     """Open the native viewer on ``path`` and wait until it is closed."""
     check_recording(path)
-    proc = subprocess.Popen([rerun_binary(), str(path)])
+    proc = subprocess.Popen([rerun_binary(), str(path), "--bind", "127.0.0.1"],
+                            env=viewer_env())
     try:
         code = proc.wait()
     finally:
@@ -75,8 +82,9 @@ def start_viewer(port: int, *, timeout_s: float = 15.0) -> None:
     import tempfile
 
     with tempfile.TemporaryFile() as log:  # the child keeps its own copy of the descriptor
-        proc = subprocess.Popen([rerun_binary(), "--port", str(port)],
-                                stdout=subprocess.DEVNULL, stderr=log, start_new_session=True)
+        proc = subprocess.Popen([rerun_binary(), "--bind", "127.0.0.1", "--port", str(port)],
+                                stdout=subprocess.DEVNULL, stderr=log, start_new_session=True,
+                                env=viewer_env())
         up = _wait_listening(port, proc, timeout_s)
         if up:
             try:
@@ -128,7 +136,7 @@ def serve_web(path: Path, announce: Callable[[str], None], *, web_port: int = 0,
     proc = subprocess.Popen(
         [rerun_binary(), str(path), "--serve-web", "--bind", "127.0.0.1",
          "--port", str(grpc_port), "--web-viewer-port", str(web_port)],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=viewer_env())
     try:
         if not _wait_listening(web_port, proc, timeout_s):
             err = proc.stderr.read().decode(errors="replace") if proc.poll() is not None \
@@ -181,7 +189,7 @@ def _screenshot_client(client_cls: type, path: Path, png: Path, window_size: str
     proc = subprocess.Popen(
         [rerun_binary(), str(path), "--headless", "--bind", "127.0.0.1", "--port", str(port),
          "--window-size", window_size],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=viewer_env())
     deadline = time.monotonic() + timeout_s
     try:
         if not _wait_listening(port, proc, timeout_s):
