@@ -50,7 +50,7 @@ def test_without_a_true_pose_each_run_asks_for_the_measured_end_pose():
 
     def measure(maneuver, i):
         asked.append((maneuver.name, i))
-        return parse_measured_pose("60.5, 0.2 1.5")
+        return parse_measured_pose("45.5, 0.2 1.5")
 
     prepared = []
     runs = run_external(SimDriver("ideal", tells_truth=False), m, 3, measure=measure,

@@ -8,11 +8,11 @@ are signed.
 Objective, for 30 runs of each maneuver with seed 0 (the reference trial, so the numbers are
 those of the committed reports): the sum over the 24 cells of Table 2 of log(ours / paper)^2,
 ours being the mean absolute error beside the paper's mean and the sample standard deviation
-beside its sigma (trials/paper.py), plus 1 for every pair of maneuvers out of the paper's
-order in each of the six columns. Method: see :func:`fit` (per-run sensitivities on common
-random numbers, a linear model of every run's errors, multi-start Nelder-Mead on the model,
-then simulate-and-correct rounds). Prints the values as TOML lines for ``[errors]`` of
-``robot/profiles/paper.toml`` and the 24 cells.
+beside its sigma (trials/paper.py), plus 10 for every pair of maneuvers out of the paper's
+order (by a 1% margin) in each of the six columns. Method: see :func:`fit` (per-run
+sensitivities on common random numbers, a linear model of every run's errors, multi-start
+Nelder-Mead on the model, then simulate-and-correct rounds). Prints the values as TOML lines
+for ``[errors]`` of ``robot/profiles/paper.toml`` and the 24 cells.
 """
 
 from __future__ import annotations
@@ -42,13 +42,15 @@ PARAMS: tuple[str, ...] = ("placement_sigma_mm", "placement_sigma_deg", "slip_pe
 SIGNED = ("diameter_mismatch", "wheelbase_error_mm")
 
 
-def order_penalty(summary: dict[str, Any]) -> int:
-    """Pairs of maneuvers out of the paper's order, summed over the six columns."""
+def order_penalty(summary: dict[str, Any], margin: float = 1.0) -> int:
+    """Pairs of maneuvers out of the paper's order (the later not above ``margin`` times the
+    earlier), summed over the six columns."""
     bad = 0
     for err in ERRORS:
         for key in ("mae", "std"):
             vals = [summary[n][err][key] for n in PAPER_ORDER]
-            bad += sum(1 for i in range(4) for j in range(i + 1, 4) if vals[i] >= vals[j])
+            bad += sum(1 for i in range(4) for j in range(i + 1, 4)
+                       if vals[i] * margin >= vals[j])
     return bad
 
 
@@ -60,7 +62,7 @@ def evaluate(profile: RobotProfile, n: int = 30, seed: int = 0,
     frame = runs_frame([r for name in MANEUVER_NAMES for r in results[name]])
     summary = summarize(frame, MANEUVER_NAMES)
     score = sum(math.log(max(c["ours"], 1e-12) / c["paper"]) ** 2 for c in cells(summary))
-    return score + order_penalty(summary), summary
+    return score + ORDER_WEIGHT * order_penalty(summary, ORDER_MARGIN), summary
 
 
 def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
@@ -136,6 +138,13 @@ _PAPER = np.array([[[PAPER_TABLE2[m][e][k] for e in ERRORS] for m in MANEUVER_NA
 _RANK = [MANEUVER_NAMES.index(m) for m in PAPER_ORDER]
 
 
+ORDER_WEIGHT = 10.0
+"""Objective added per pair of maneuvers out of order (a factor-2 miss of one cell adds 0.48)."""
+ORDER_MARGIN = 1.01
+"""In the fit, a maneuver counts as in order only when its value exceeds the one before by 1%:
+the optimum otherwise sits exactly on a tie that the last digit can flip."""
+
+
 def cell_objective(errors: np.ndarray) -> float:
     """The fit's objective for per-run errors of shape (4, n, 3): sum of log(ours/paper)^2
     over the 24 cells plus the order penalty (see the module docstring)."""
@@ -144,9 +153,9 @@ def cell_objective(errors: np.ndarray) -> float:
     ours = np.stack((mae, std))
     score = float((np.log(np.maximum(ours, 1e-12) / _PAPER) ** 2).sum())
     ranked = ours[:, _RANK, :]  # (2, 4 in the paper's order, 3)
-    bad = sum(int((ranked[:, i, :] >= ranked[:, j, :]).sum())
+    bad = sum(int((ranked[:, i, :] * ORDER_MARGIN >= ranked[:, j, :]).sum())
               for i in range(4) for j in range(i + 1, 4))
-    return score + bad
+    return score + ORDER_WEIGHT * bad
 
 
 FLOOR: dict[str, float] = {"placement_sigma_mm": 0.3, "placement_sigma_deg": 0.03}
