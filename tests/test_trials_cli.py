@@ -85,11 +85,11 @@ def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path):
     assert done.returncode == 0, done.stderr
     store = rc.RrdReader(str(rrd)).store()
     paths = store.schema().entity_paths()
-    assert "/trials/u-turn/robots/1/true" in paths and "/errors/u-turn/x_e_cm" in paths
+    assert "/world/trials/u-turn/robots/1/true" in paths and "/errors/u-turn/x_e_cm" in paths
     chunks = store.stream().filter(content="/errors/u-turn/x_e_cm").to_chunks()
     tbl = pa.concat_tables([pa.Table.from_batches([c.to_record_batch()]) for c in chunks])
     assert sorted(tbl.column("run").to_pylist()) == [0, 1, 2]
-    chunks = store.stream().filter(content="/trials/u-turn/robots/1/true").to_chunks()
+    chunks = store.stream().filter(content="/world/trials/u-turn/robots/1/true").to_chunks()
     tbl = pa.concat_tables([pa.Table.from_batches([c.to_record_batch()]) for c in chunks])
     assert set(tbl.column("run").to_pylist()) == {0, 1, 2} and tbl.num_rows > 300
 

@@ -70,51 +70,74 @@ def _print_table(ts: TrialSet) -> None:
 
 
 def save_recording(ts: TrialSet, path: Path, spec: str) -> None:
-    """Write every run into a Rerun recording: per maneuver the reference path (static),
-    each recorded run's true trajectory on the timelines ``run`` and ``sim_time``, and the
-    end point and errors of every run on ``run``.
-
-    (workbench/recording was not there when this was written: logged with rerun directly,
-    one ``send_columns`` call per run and entity.)"""
+    """Write every run into a Rerun recording (workbench.recording's entity helpers): per
+    maneuver under ``world/trials/NAME``, the reference lines (static), each recorded run's
+    true pose (point and heading) and estimated position on the timelines ``run`` and
+    ``sim_time``, and the end point of every run on ``run``; the errors of every run as time
+    series ``errors/NAME/{x_e_cm,y_e_cm,theta_e_deg}`` on ``run``."""
     import numpy as np
     import rerun as rr
     import rerun.blueprint as rrb
 
     from trials.maneuvers import load_maneuver
+    from workbench.recording import APPLICATION_ID
+    from workbench.recording.entities import (
+        PATH_COLOR,
+        PATH_RADIUS_CM,
+        TARGET_COLOR,
+        send_points,
+        send_poses,
+        send_scalars,
+        time_indexes,
+    )
 
-    rec = rr.RecordingStream("workbench", recording_id=f"trial-{spec}-seed{ts.seed}-n{ts.n}")
+    rec = rr.RecordingStream(APPLICATION_ID,
+                             recording_id=f"trial-{spec}-seed{ts.seed}-n{ts.n}")
     rec.save(str(path))
     rec.send_blueprint(rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial2DView(origin="/trials", name="Runs"),
+        rrb.Horizontal(rrb.Spatial2DView(origin="/world", name="Runs"),
                        rrb.TimeSeriesView(origin="/errors", name="End errors"),
                        column_shares=[2, 1]),
         rrb.TimePanel(timeline="run", play_state="following"), collapse_panels=True))
+    # the robot's frame has +y up, rerun's 2D views +y down (as workbench.recording does)
+    rec.log("world/trials", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
     for name in ts.maneuvers:
         m = load_maneuver(name)
-        rec.log(f"trials/{name}/path", rr.LineStrips2D([np.array(line) for line in m.path_cm],
-                                                      colors=[(0, 0, 0)]), static=True)
+        root = f"world/trials/{name}"
+        rec.log(f"{root}/path", rr.LineStrips2D([np.array(line) for line in m.path_cm],
+                                               radii=PATH_RADIUS_CM, colors=PATH_COLOR),
+                static=True)
+        rec.log(f"{root}/target", rr.Points2D([[m.target_pose[0] / 10, m.target_pose[1] / 10]],
+                                             radii=1.0, colors=TARGET_COLOR), static=True)
         runs = ts.runs_of(name)
-        run_idx = np.array([r.run for r in runs], dtype=np.int64)
         for r in runs:
             if r.trace is None:
                 continue
-            t = r.trace["time_s"]
-            xy = np.column_stack((r.trace["true_x_mm"], r.trace["true_y_mm"])) / 10.0
-            est = np.column_stack((r.trace["est_x_mm"], r.trace["est_y_mm"])) / 10.0
-            idx = [rr.TimeColumn("run", sequence=np.full(len(t), r.run, dtype=np.int64)),
-                   rr.TimeColumn("sim_time", duration=t)]
-            rec.send_columns(f"trials/{name}/robots/1/true", indexes=idx,
-                             columns=rr.Points2D.columns(positions=xy))
-            rec.send_columns(f"trials/{name}/robots/1/estimate", indexes=idx,
-                             columns=rr.Points2D.columns(positions=est))
-        ends = np.array([(r.true_end[0] / 10.0, r.true_end[1] / 10.0) for r in runs])
-        rec.send_columns(f"trials/{name}/end", indexes=[rr.TimeColumn("run", sequence=run_idx)],
-                         columns=rr.Points2D.columns(positions=ends))
+            tr = r.trace
+            idx = [rr.TimeColumn("run", sequence=np.full(len(tr["time_s"]), r.run,
+                                                         dtype=np.int64)),
+                   *time_indexes(tr["time_s"], None)]
+            send_poses(rec, f"{root}/robots/1/true", idx, tr["true_x_mm"] / 10.0,
+                       tr["true_y_mm"] / 10.0, tr["true_theta_rad"], arrow_cm=8.0)
+            send_points(rec, f"{root}/robots/1/estimate", idx, tr["est_x_mm"] / 10.0,
+                        tr["est_y_mm"] / 10.0)
+        traced = [r for r in runs if r.trace is not None]
+        if traced:  # each run's whole path as one strip, shown while that run is current
+            rec.send_columns(
+                f"{root}/robots/1/trail",
+                indexes=[rr.TimeColumn("run", sequence=np.array([r.run for r in traced],
+                                                                dtype=np.int64))],
+                columns=rr.LineStrips2D.columns(strips=[
+                    np.column_stack((r.trace["true_x_mm"], r.trace["true_y_mm"]))[::5] / 10.0
+                    for r in traced]))
+        run_idx = [rr.TimeColumn("run", sequence=np.array([r.run for r in runs],
+                                                          dtype=np.int64))]
+        send_points(rec, f"{root}/end", run_idx,
+                    np.array([r.true_end[0] / 10.0 for r in runs]),
+                    np.array([r.true_end[1] / 10.0 for r in runs]))
         for err in ("x_e_cm", "y_e_cm", "theta_e_deg"):
-            vals = np.array([getattr(r, err) for r in runs], dtype=np.float64)
-            rec.send_columns(f"errors/{name}/{err}",
-                             indexes=[rr.TimeColumn("run", sequence=run_idx)],
-                             columns=rr.Scalars.columns(scalars=vals))
+            send_scalars(rec, f"errors/{name}/{err}", run_idx,
+                         np.array([getattr(r, err) for r in runs]))
     rec.flush(timeout_sec=30.0)
     rec.disconnect()
 
