@@ -112,3 +112,23 @@ def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_pa
     assert entry["n"] == 1  # no prompt was needed: the emulator told its true pose
     assert abs(entry["x_e_cm"]["mean"]) < 0.3 and abs(entry["y_e_cm"]["mean"]) < 0.3
     assert (tmp_path / "trial-straight.csv").is_file()
+
+
+def test_a_terminal_gets_a_progress_bar_on_stderr(tmp_path):
+    import os
+    import pty
+
+    master, slave = pty.openpty()
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", "from workbench.cli import main; main()", "trial",
+             "straight", "--n", "3", "--no-ablation", "--out", str(tmp_path)],
+            cwd=ROOT, stdout=slave, stderr=subprocess.PIPE, text=True, timeout=120)
+        os.set_blocking(master, False)
+        shown = os.read(master, 65536).decode()
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert done.returncode == 0, done.stderr
+    assert "trial [" in done.stderr and "3/3 runs" in done.stderr
+    assert "straight" in shown  # the table went to the terminal
