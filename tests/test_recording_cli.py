@@ -94,9 +94,17 @@ def test_save_into_a_missing_directory_fails_before_moving(tmp_path):
     assert "Traceback" not in done.stderr
 
 
+def test_connect_flag_means_the_local_viewer_and_takes_no_value():
+    if _listening(9876):
+        pytest.skip("a viewer listens on the default port 9876")
+    done = workbench("run", str(SQUARE), "--connect", "--json")
+    assert done.returncode == 1
+    assert "no Rerun viewer is listening at rerun+http://127.0.0.1:9876/proxy" in done.stderr
+
+
 def test_connect_to_nothing_fails_at_once_with_a_message():
     port = _free_port()
-    done = workbench("run", str(SQUARE), "--connect", str(port))
+    done = workbench("run", str(SQUARE), "--connect-url", str(port))
     assert done.returncode == 1
     assert f"no Rerun viewer is listening at rerun+http://127.0.0.1:{port}/proxy" in done.stderr
 
@@ -111,7 +119,7 @@ def test_connect_streams_to_a_running_server_and_saves_too(tmp_path):
     try:
         _wait_port(port)
         path = tmp_path / "both.rrd"
-        done = workbench("run", str(SQUARE), "--connect",
+        done = workbench("run", str(SQUARE), "--connect-url",
                          f"rerun+http://127.0.0.1:{port}/proxy", "--save", str(path))
         assert done.returncode == 0, done.stderr
         assert verify(path).returncode == 0
@@ -218,9 +226,10 @@ def test_a_viewer_that_goes_away_mid_run_is_an_error_but_the_file_is_whole(tmp_p
     path = tmp_path / "gone.rrd"
     try:
         _wait_port(port)
-        run = subprocess.Popen(["workbench", "run", str(SQUARE), "--realtime", "--connect",
-                                str(port), "--save", str(path)], stdout=subprocess.PIPE,
-                               stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+        run = subprocess.Popen(["workbench", "run", str(SQUARE), "--realtime",
+                                "--connect-url", str(port), "--save", str(path)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               env=ENV, cwd=ROOT)
         time.sleep(2.0)
         server.terminate()
         server.wait(timeout=10)

@@ -9,7 +9,12 @@ from typing import Annotated
 import typer
 
 from workbench.cli import app
-from workbench.recording.options import ConnectOption, SaveOption, SpawnOption
+from workbench.recording.options import (
+    ConnectOption,
+    ConnectUrlOption,
+    SaveOption,
+    SpawnOption,
+)
 
 
 @app.command()
@@ -29,7 +34,8 @@ def run(
         "--max-s", help="Stop with an error after this much session time (s).")] = 3600.0,
     save: SaveOption = None,
     spawn: SpawnOption = False,
-    connect: ConnectOption = None,
+    connect: ConnectOption = False,
+    connect_url: ConnectUrlOption = None,
     realtime: Annotated[bool, typer.Option(
         "--realtime", help="Pace simulated robots to the wall clock.")] = False,
     layout: Annotated[Path | None, typer.Option(
@@ -62,7 +68,8 @@ def run(
     recorder = None
     try:
         with terminate_as_interrupt():
-            recorder = recorder_from_options(save, spawn, connect, name=program.name)
+            recorder = recorder_from_options(save, spawn, connect, name=program.name,
+                                             connect_url=connect_url)
             if recorder is not None:
                 recorder.attach(session)
             session.execute(stream)

@@ -1,5 +1,10 @@
 """The recording options that `run`, `console` and `trial` share (typer annotations), and
-the one call that turns them into a recorder."""
+the one call that turns them into a recorder.
+
+`--connect` is a flag (the local viewer) and `--connect-url URL` names another: typer 0.29
+has no options with an optional value (its ``flag_value`` is deprecated and ignored, so
+`--connect [URL]` would swallow the next option as the URL).
+"""
 
 from __future__ import annotations
 
@@ -17,19 +22,27 @@ SaveOption = Annotated[Path | None, typer.Option(
     "--save", help="Record the session to this Rerun file (.rrd).", metavar="FILE.rrd")]
 SpawnOption = Annotated[bool, typer.Option(
     "--spawn", help="Stream the session to a new Rerun viewer.")]
-ConnectOption = Annotated[str | None, typer.Option(
-    "--connect", is_flag=False, flag_value=DEFAULT_CONNECT_URL, metavar="[URL]",
-    help=f"Stream the session to a running Rerun viewer (default {DEFAULT_CONNECT_URL}).")]
+ConnectOption = Annotated[bool, typer.Option(
+    "--connect", help=f"Stream the session to the Rerun viewer running at "
+                      f"{DEFAULT_CONNECT_URL} (another one: --connect-url).")]
+ConnectUrlOption = Annotated[str | None, typer.Option(
+    "--connect-url", metavar="URL",
+    help="Stream the session to the Rerun viewer at URL (rerun+http://HOST:PORT/proxy, "
+         "HOST:PORT or PORT).")]
 
 
-def recorder_from_options(save: Path | None, spawn: bool, connect: str | None,
-                          name: str | None = None) -> SessionRecorder | None:
+def recorder_from_options(save: Path | None, spawn: bool, connect: bool | str | None,
+                          name: str | None = None, connect_url: str | None = None
+                          ) -> SessionRecorder | None:
     """A recorder for the options given, or None when none asks for one (raises
-    ``RecordingError`` when a file can't be written or no viewer listens)."""
-    if save is None and not spawn and connect is None:
+    ``RecordingError`` when a file can't be written or no viewer listens). ``connect`` is
+    the flag (True: the local viewer) or, for callers with their own option, a URL."""
+    url = connect_url or (connect if isinstance(connect, str) and connect else None) or (
+        DEFAULT_CONNECT_URL if connect is True else None)
+    if save is None and not spawn and url is None:
         return None
-    from workbench.recording.recorder import SessionRecorder, connect_url  # numpy: lazily
+    from workbench.recording.recorder import SessionRecorder
+    from workbench.recording.recorder import connect_url as full_url
 
     return SessionRecorder.open(save=save, spawn=spawn,
-                                connect=None if connect is None else connect_url(connect),
-                                name=name)
+                                connect=None if url is None else full_url(url), name=name)
