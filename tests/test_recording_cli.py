@@ -128,7 +128,8 @@ def test_connect_streams_to_a_running_server_and_saves_too(tmp_path):
         server.wait(timeout=10)
 
 
-def test_sigterm_mid_run_leaves_a_file_rerun_verifies(tmp_path):
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+def test_a_signal_mid_run_leaves_a_file_rerun_verifies(tmp_path, signum):
     path = tmp_path / "cut.rrd"
     proc = subprocess.Popen(["workbench", "run", str(SQUARE), "--realtime", "--save",
                              str(path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -139,7 +140,7 @@ def test_sigterm_mid_run_leaves_a_file_rerun_verifies(tmp_path):
             time.sleep(0.1)
         time.sleep(1.5)  # the robot is driving its first side (the square takes 8.4 s)
         assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signum)
         _, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
