@@ -35,6 +35,10 @@ from workbench.recording.geometry import MM_PER_CM, PathTracker, Trail
 if TYPE_CHECKING:
     from workbench.session import LogEntry, Session
 
+LIVE_COST_FACTOR = 20.0
+"""A live session sends at most one batch per this many times the last batch's cost (so
+sending stays under about 5% of the wall time as a long session's telemetry grows)."""
+
 CONSOLE_LEVELS = {"command": "INFO", "reply": "INFO", "error": "ERROR", "status": "WARN"}
 CONSOLE_MARKS = {"command": ">", "reply": "<", "error": "!", "status": "*"}
 
@@ -110,6 +114,7 @@ class SessionRecorder:
         self._clock_sim: list[float] = []
         self._clock_wall: list[float] = []
         self._last_flush_wall = time.monotonic()
+        self._flush_cost_s = 0.0  # wall time the last flush took
         self._closed = False
         self._total_rows = 0
         self._layout: Any = None
@@ -202,7 +207,8 @@ class SessionRecorder:
                 self._poll(robot, session.now_s)
             if robot.pending() >= threshold:
                 due = True
-        if self.live and time.monotonic() - self._last_flush_wall >= self.live_flush_s:
+        gap = max(self.live_flush_s, LIVE_COST_FACTOR * self._flush_cost_s)
+        if self.live and time.monotonic() - self._last_flush_wall >= gap:
             due = True
         if due:
             self.flush()
@@ -262,6 +268,7 @@ class SessionRecorder:
         """Send every row collected so far (all robots, the console, changed paths)."""
         if self.session is None:
             return
+        start = time.monotonic()
         for robot in self._robots.values():
             if robot.telemetry is not None:
                 self._send_telemetry(robot)
@@ -274,6 +281,7 @@ class SessionRecorder:
             self._clock_sim[:] = self._clock_sim[-1:]
             self._clock_wall[:] = self._clock_wall[-1:]
         self._last_flush_wall = time.monotonic()
+        self._flush_cost_s = self._last_flush_wall - start
 
     def _send_telemetry(self, robot: _Robot) -> None:
         tel = robot.telemetry
