@@ -11,7 +11,8 @@ Per-tick telemetry of simulated robots (``robot.telemetry.Telemetry``) is sent i
 with ``send_columns``, every ``batch_rows`` new rows and at close; robots without telemetry
 (serial robots) are polled once per step with ``latest()``, and their states collected and
 sent the same way. In a realtime session a batch also goes out every ``live_flush_s`` of
-wall time, so a viewer watching live lags by at most that, and rows carry ``wall_time`` too.
+wall time (or 20 times the last batch's cost, if longer), so a viewer watching live lags by
+about that, and rows carry ``wall_time`` too.
 """
 
 from __future__ import annotations
