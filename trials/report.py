@@ -120,6 +120,20 @@ def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
           "program, waits for rest and measures the true end pose in the target's path frame: "
           "x_e along the target heading, y_e to its left (cm), θ_e counter-clockwise (deg).")
 
+    doc.h(2, "Maneuvers")
+    items = []
+    for name in names:
+        m = load_maneuver(name)
+        tx, ty, tt = m.target_pose
+        items.append(f"{m.title} (paper Figure {m.figure}, `{m.program_path.name}`): "
+                     f"{m.description} Target ({tx / 10:g} cm, {ty / 10:g} cm, "
+                     f"{math.degrees(tt):g} deg).")
+    doc.ul(items)
+    if ts.error_model:
+        doc.p("Error sources of the profile (`[errors]`): " + ", ".join(
+            f"{k} = {str(v).lower() if isinstance(v, bool) else format(v, 'g')}"
+            for k, v in ts.error_model.items()) + ".")
+
     doc.h(2, "Table 2 side by side (ours / paper)")
     doc.p("As we read the paper, Table 2's means are of error magnitudes, so our mean "
           "absolute error stands beside the paper's mean, and our sample standard deviation "

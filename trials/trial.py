@@ -3,6 +3,7 @@ ablation. This is the library behind ``workbench trial``."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -43,6 +44,7 @@ class TrialSet:
     ablation: dict[str, dict[str, Any]] = field(default_factory=dict)
     ablation_n: int = 0
     robot: str = "sim"
+    error_model: dict[str, float | bool] = field(default_factory=dict)
 
     def runs_of(self, maneuver: str) -> list[RunResult]:
         """The runs of one maneuver, in run order."""
@@ -78,5 +80,7 @@ def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
             part = [r for name in names
                     for r in expand(results[ablation_label(src, name)], abl_n)]
             abl[src] = summarize_runs(part, names)[1]
+    errors = {f.name: getattr(profile.errors, f.name)
+              for f in dataclasses.fields(profile.errors)}
     return TrialSet(profile_name or profile.name, seed, n, names, runs, frame, summary, abl,
-                    abl_n)
+                    abl_n, error_model=errors)
