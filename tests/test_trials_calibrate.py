@@ -1,0 +1,37 @@
+"""The calibration: the committed paper profile is the documented fit, and the fit's two ways
+of scoring agree."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from robot.profile import load_profile
+from trials.batch import make_pool
+from trials.calibrate import cell_objective, evaluate, nelder_mead, run_errors
+from trials.paper import cells, order_agrees
+
+
+@pytest.fixture(scope="module")
+def pool():
+    with make_pool() as p:
+        yield p
+
+
+def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
+    score, summary = evaluate(load_profile("paper"), 30, 0, pool)
+    assert score == pytest.approx(8.8775, abs=1e-3)
+    assert sum(c["ok"] for c in cells(summary)) == 18
+    assert all(order_agrees(summary).values())
+
+
+def test_the_fast_objective_of_per_run_errors_equals_the_summary_objective(pool):
+    prof = load_profile("paper")
+    assert cell_objective(run_errors(prof, 30, 0, pool)) == pytest.approx(
+        evaluate(prof, 30, 0, pool)[0], rel=1e-9)
+
+
+def test_nelder_mead_finds_the_minimum_of_a_bowl():
+    x, value = nelder_mead(lambda v: float(((v - np.array([1.0, -2.0])) ** 2).sum()),
+                           np.zeros(2), 0.5, 200, lambda _s: None)
+    assert x == pytest.approx([1.0, -2.0], abs=1e-3) and value < 1e-6
