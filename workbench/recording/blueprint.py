@@ -9,9 +9,9 @@ from workbench.recording.entities import CONSOLE, SIM_TIME, WORLD
 
 
 def make_blueprint(robot_ids: Iterable[int]) -> Any:
-    """Layout viewport (left, 2D, y up), one wheel-speed plot per robot and the command and
-    status log (right), time panel following the newest data (so a screenshot taken on
-    loading shows the end state)."""
+    """Layout viewport (left, 2D, y up), one wheel-speed plot per robot of ``robot_ids``
+    (those with wheel data) and the command and status log (right), time panel following
+    the newest data (so a screenshot taken on loading shows the end state)."""
     import rerun.blueprint as rrb
 
     ids = sorted(robot_ids)
@@ -19,7 +19,7 @@ def make_blueprint(robot_ids: Iterable[int]) -> Any:
         rrb.TimeSeriesView(origin=f"/robots/{n}/wheels", name=f"Robot {n} wheels (mm/s)",
                            plot_legend=rrb.PlotLegend(corner="LeftTop", visible=True))
         for n in ids
-    ] or [rrb.TimeSeriesView(origin="/robots", name="Wheels (mm/s)")]
+    ]
     from rerun.blueprint.encodings import TextLogColumn, TextLogColumnKind
 
     log = rrb.TextLogView(

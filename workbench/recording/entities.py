@@ -129,9 +129,11 @@ def log_layout(rec: Any, layout: Any, *, replace: bool = False) -> None:
     rec.log(LAYOUT, rr.AnyValues(layout_name=name), static=True)
 
 
-def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | None) -> None:
+def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | None,
+                     *, wheels: bool = True) -> None:
     """Static colours and sizes of one robot's entities (the data rows carry positions only).
-    ``body_cm`` is (length, width) of the body, or None when unknown (a serial robot)."""
+    ``body_cm`` is (length, width) of the body, or None when unknown (a serial robot);
+    ``wheels``: the robot reports wheel speeds (per-tick telemetry)."""
     import rerun as rr
 
     col = robot_color(robot_id)
@@ -162,6 +164,8 @@ def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | Non
         radii=0.4, colors=SONAR_COLOR, draw_order=30.0), static=True)
     rec.log(e(robot_id, "sonar"), rr.Points2D.from_fields(
         radii=2.0, colors=(120, 255, 180, 255), draw_order=31.0), static=True)
+    if not wheels:
+        return
     for side, base in (("left", WHEEL_COLORS[0]), ("right", WHEEL_COLORS[1])):
         for kind, shade, width_px in (("command", base, 2.0), ("actual", _light(base), 1.0)):
             rec.log(wheel_entity(robot_id, side, kind), rr.SeriesLines(

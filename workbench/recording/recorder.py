@@ -174,7 +174,8 @@ class SessionRecorder:
     def _add_robot(self, rid: int, handle: Any, *, send_blueprint: bool = True) -> _Robot:
         robot = _Robot(rid, handle)
         self._robots[rid] = robot
-        ent.log_robot_styles(self.rec, rid, robot.body_cm)
+        ent.log_robot_styles(self.rec, rid, robot.body_cm,
+                             wheels=robot.telemetry is not None)
         if send_blueprint:
             self._send_blueprint()
         return robot
@@ -182,7 +183,8 @@ class SessionRecorder:
     def _send_blueprint(self) -> None:
         from workbench.recording.blueprint import make_blueprint
 
-        self.rec.send_blueprint(make_blueprint(self._robots))
+        self.rec.send_blueprint(make_blueprint(
+            [rid for rid, r in self._robots.items() if r.telemetry is not None]))
 
     # ------------------------------------------------------------------ hooks
 
