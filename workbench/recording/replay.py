@@ -91,6 +91,7 @@ def _times_ns(table: Any) -> np.ndarray:
 def _first_values(table: Any, column: str, width: int = 1) -> np.ndarray:
     """The first instance of a list column per row, as float64 (n, width) (NaN where the
     row holds none)."""
+    import pyarrow as pa
     import pyarrow.compute as pc
 
     n = table.num_rows
@@ -102,18 +103,12 @@ def _first_values(table: Any, column: str, width: int = 1) -> np.ndarray:
     has = lengths > 0
     if not has.any():
         return out
-    first = pc.list_element(col.filter(pa_mask(has)), 0)
+    first = pc.list_element(col.filter(pa.array(has)), 0)
     if width > 1:
         first = pc.list_flatten(first)
     out[has] = np.asarray(first.to_numpy(zero_copy_only=False), dtype=np.float64).reshape(
         -1, width)
     return out
-
-
-def pa_mask(mask: np.ndarray) -> Any:
-    import pyarrow as pa
-
-    return pa.array(mask)
 
 
 def _text_values(table: Any, column: str) -> list[str]:
