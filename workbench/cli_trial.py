@@ -163,6 +163,7 @@ class SessionDriver:
 
 def _run_serial(spec_text: str, names: tuple[str, ...], n: int, profile: str, seed: int,
                 progress: bool) -> list[Any]:
+    from trials.errors import MeasurementError
     from trials.external import parse_measured_pose, run_external
     from trials.maneuvers import load_maneuver
     from workbench.runner import make_session, parse_robot_spec
@@ -186,7 +187,7 @@ def _run_serial(spec_text: str, names: tuple[str, ...], n: int, profile: str, se
                                 "'x_cm y_cm theta_deg'", err=True)
             try:
                 return parse_measured_pose(text)
-            except Exception as exc:  # TrialError: ask again
+            except MeasurementError as exc:  # ask again
                 typer.echo(f"  {exc}", err=True)
 
     runs: list[Any] = []
@@ -224,6 +225,7 @@ def trial(
     the reports into --out."""
     from robot.errors import RobotError
     from trials.errors import TrialError
+    from trials.plotting import PlotError
     from workbench.runner import parse_robot_spec
 
     _, spec = parse_robot_spec(robot)
@@ -233,7 +235,7 @@ def trial(
     try:
         ts, files = _trial(maneuver, n, seed, profile, robot, spec, out, save, ablation,
                            progress)
-    except (TrialError, RobotError) as exc:
+    except (TrialError, RobotError, PlotError) as exc:
         raise fail(str(exc)) from None
     except OSError as exc:
         raise fail(f"{exc.filename or out}: {exc.strerror or exc}") from None
