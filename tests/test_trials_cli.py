@@ -132,3 +132,28 @@ def test_a_terminal_gets_a_progress_bar_on_stderr(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "trial [" in done.stderr and "3/3 runs" in done.stderr
     assert "straight" in shown  # the table went to the terminal
+
+
+def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_path):
+    serve = subprocess.Popen(
+        [sys.executable, "-c", "from workbench.cli import main; main()", "robot", "serve",
+         "--tcp", "127.0.0.1:0", "--profile", "ideal", "--baud", "115200", "--no-truth"],
+        cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = serve.stdout.readline().strip()
+        done = subprocess.run(
+            [sys.executable, "-c", "from workbench.cli import main; main()", "trial",
+             "straight", "--n", "1", "--robot", f"1=serial:{url}", "--json", "--out",
+             str(tmp_path)],
+            cwd=ROOT, input="\nnot a pose\n45.2 0.1 0.5\n", capture_output=True, text=True,
+            timeout=90)
+    finally:
+        serve.terminate()
+        serve.wait(timeout=10)
+    assert done.returncode == 0, done.stderr
+    entry = json.loads(done.stdout)["straight"]  # stdout: the JSON and nothing else
+    assert done.stdout.startswith("{")
+    assert (entry["x_e_cm"]["mean"], entry["y_e_cm"]["mean"], entry["theta_e_deg"]["mean"]) == (
+        0.2, 0.1, 0.5)
+    assert "put robot 1 on the start pose" in done.stderr
+    assert "expected three numbers" in done.stderr  # the bad line was asked again

@@ -161,6 +161,18 @@ class SessionDriver:
         return self.session.handle(self.robot_id).latest().estimated
 
 
+def _ask(question: str) -> str:
+    """Ask on stderr, read one line from stdin (stdout stays for the table or the JSON)."""
+    from trials.errors import MeasurementError
+
+    sys.stderr.write(f"{question}: ")
+    sys.stderr.flush()
+    line = sys.stdin.readline()
+    if not line:
+        raise MeasurementError("no answer: stdin ended while asking for a measurement")
+    return line.strip()
+
+
 def _run_serial(spec_text: str, names: tuple[str, ...], n: int, profile: str, seed: int,
                 progress: bool) -> list[Any]:
     from trials.errors import MeasurementError
@@ -176,15 +188,13 @@ def _run_serial(spec_text: str, names: tuple[str, ...], n: int, profile: str, se
     def prepare(m: Any, i: int) -> None:
         if driver.true_pose() is None:
             asked.add(i)
-            typer.prompt(f"{m.name} run {i + 1}/{n}: put robot {rid} on the start pose "
-                         f"({m.start_pose[0] / 10:g} cm, {m.start_pose[1] / 10:g} cm, "
-                         f"{math.degrees(m.start_pose[2]):g} deg), then press Enter",
-                         default="", show_default=False, err=True)
+            _ask(f"{m.name} run {i + 1}/{n}: put robot {rid} on the start pose "
+                 f"({m.start_pose[0] / 10:g} cm, {m.start_pose[1] / 10:g} cm, "
+                 f"{math.degrees(m.start_pose[2]):g} deg), then press Enter")
 
     def measure(m: Any, i: int) -> Pose:
         while True:
-            text = typer.prompt(f"{m.name} run {i + 1}/{n}: measured end pose "
-                                "'x_cm y_cm theta_deg'", err=True)
+            text = _ask(f"{m.name} run {i + 1}/{n}: measured end pose 'x_cm y_cm theta_deg'")
             try:
                 return parse_measured_pose(text)
             except MeasurementError as exc:  # ask again
