@@ -156,4 +156,4 @@ def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_pat
     assert (entry["x_e_cm"]["mean"], entry["y_e_cm"]["mean"], entry["theta_e_deg"]["mean"]) == (
         0.2, 0.1, 0.5)
     assert "put robot 1 on the start pose" in done.stderr
-    assert "expected three numbers" in done.stderr  # the bad line was asked again
+    assert "not a number in 'not a pose'" in done.stderr  # asked again
