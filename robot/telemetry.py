@@ -31,10 +31,16 @@ BLOCK_ROWS = 4096
 
 
 class Telemetry:
-    """A growing table with the columns of :data:`COLUMNS`."""
+    """A growing table with the columns of :data:`COLUMNS`.
+
+    Full blocks of ``BLOCK_ROWS`` rows are sealed as float64 arrays; the rows after the last
+    full block stay staged in a list. Reading rows from ``start`` on copies only the blocks
+    that hold them, so a recorder that reads the new rows every few hundred ticks costs time
+    in proportion to what is new, not to the whole session.
+    """
 
     def __init__(self) -> None:
-        self._blocks: list[np.ndarray] = []
+        self._sealed: list[np.ndarray] = []
         self._staged: list[float] = []
         self._rows = 0
 
@@ -43,24 +49,22 @@ class Telemetry:
         self._staged.extend(row)
         self._rows += 1
         if len(self._staged) >= BLOCK_ROWS * WIDTH:
-            self._pack()
-
-    def _pack(self) -> None:
-        if self._staged:
-            self._blocks.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
+            self._sealed.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
             self._staged = []
 
     def __len__(self) -> int:
         return self._rows
 
     def table(self, start: int = 0) -> np.ndarray:
-        """Rows from ``start`` on, as an (n, WIDTH) float64 array."""
-        self._pack()
-        if not self._blocks:
+        """Rows from ``start`` on, as an (n, WIDTH) float64 array (a new array)."""
+        start = max(0, start)
+        first_block = min(start // BLOCK_ROWS, len(self._sealed))
+        parts = self._sealed[first_block:]
+        if self._staged:
+            parts.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
+        if not parts:
             return np.empty((0, WIDTH))
-        if len(self._blocks) > 1:
-            self._blocks = [np.concatenate(self._blocks)]
-        return self._blocks[0][start:]
+        return np.concatenate(parts)[start - first_block * BLOCK_ROWS:]
 
     def columns(self, start: int = 0) -> dict[str, np.ndarray]:
         """Rows from ``start`` on, as a dict of 1-D arrays by column name."""
@@ -70,6 +74,7 @@ class Telemetry:
     def copy(self) -> Telemetry:
         """An independent copy."""
         other = Telemetry()
-        other._blocks = [self.table().copy()] if self._rows else []
+        other._sealed = list(self._sealed)  # sealed blocks are never written again
+        other._staged = list(self._staged)
         other._rows = self._rows
         return other
