@@ -8,7 +8,12 @@ from typing import Annotated
 import typer
 
 from workbench.cli import app
-from workbench.recording.options import ConnectOption, SaveOption, SpawnOption
+from workbench.recording.options import (
+    ConnectOption,
+    ConnectUrlOption,
+    SaveOption,
+    SpawnOption,
+)
 
 
 @app.command()
@@ -22,11 +27,12 @@ def console(
         help="Workspace layout file (JSON) the sonar sees.")] = None,
     save: SaveOption = None,
     spawn: SpawnOption = False,
-    connect: ConnectOption = None,
+    connect: ConnectOption = False,
+    connect_url: ConnectUrlOption = None,
 ) -> None:
     """Type commands to the robots (a prompt on a terminal; line by line from a script)."""
     from workbench.console.frontend import run_console
 
     code = run_console(robot or [], profile=profile, seed=seed, layout_path=layout, save=save,
-                       spawn=spawn, connect=connect)
+                       spawn=spawn, connect=connect_url or connect)
     raise typer.Exit(code)

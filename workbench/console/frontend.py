@@ -358,7 +358,8 @@ def _on_sigterm(signum: int, frame: object) -> None:
 def run_console(specs: list[str], *, profile: str = "ideal", seed: int = 0,
                 layout_path: Path | None = None, stdin: TextIO | None = None,
                 stdout: TextIO | None = None, interactive: bool | None = None,
-                save: Path | None = None, spawn: bool = False, connect: str | None = None
+                save: Path | None = None, spawn: bool = False,
+                connect: bool | str | None = None
                 ) -> int:
     """Build the session of ``specs`` and run the console on it; the exit code.
 
