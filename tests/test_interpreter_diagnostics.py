@@ -4,11 +4,6 @@ from __future__ import annotations
 
 import pytest
 
-try:  # tests/ may or may not be a package
-    from tests.test_interpreter_helpers import commands, final
-except ImportError:
-    from test_interpreter_helpers import commands, final
-
 from interpreter import (
     Diagnostic,
     Evaluator,
@@ -19,6 +14,7 @@ from interpreter import (
 )
 from interpreter.parser import MAX_NESTING
 from interpreter.tokens import MAX_LINE_CHARS
+from tests.interpreter_helpers import commands, final
 
 
 def only(source: str) -> Diagnostic:

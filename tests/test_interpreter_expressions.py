@@ -6,12 +6,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-try:  # tests/ may or may not be a package
-    from tests.test_interpreter_helpers import final, value
-except ImportError:
-    from test_interpreter_helpers import final, value
-
 from interpreter import ProgramError, ProgramRuntimeError, parse, wrap16
+from tests.interpreter_helpers import final, value
 
 INT16 = st.integers(-32768, 32767)
 

@@ -7,13 +7,9 @@ from pathlib import Path
 
 import pytest
 
-try:  # tests/ may or may not be a package
-    from tests.test_interpreter_helpers import commands, final
-except ImportError:
-    from test_interpreter_helpers import commands, final
-
 from interpreter import Evaluator, ProgramRuntimeError, parse
 from robot import commands as rc
+from tests.interpreter_helpers import commands, final
 
 ROOT = Path(__file__).resolve().parents[1]
 
