@@ -12,6 +12,11 @@ from robot.profile import RobotProfile
 
 _NORMAL_BLOCK = 4096
 
+WEAR_LIMIT = 0.047
+"""Most a wheel's mm per pulse can shrink by wear: paper 2.2.3's rubber ring stands 1.5 mm
+above the groove of a wheel that moves 1 mm per pulse (200 pulses a turn: 63.7 mm across),
+so worn down to the aluminium the radius is 1.5 / 31.8 = 4.7 % smaller."""
+
 
 class Plant:
     """The true body of one robot.
@@ -24,13 +29,15 @@ class Plant:
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
                  run_index: int = 0) -> None:
         g, e = profile.geometry, profile.errors
-        worn = max(0.0, 1.0 - e.wear_per_run * run_index)
+        worn = 1.0 - min(e.wear_per_run * run_index, WEAR_LIMIT)
         self.mm_per_pulse_left = g.mm_per_pulse_left * worn * (1.0 - 0.5 * e.diameter_mismatch)
         self.mm_per_pulse_right = g.mm_per_pulse_right * worn * (1.0 + 0.5 * e.diameter_mismatch)
         self.wheelbase_mm = g.wheelbase_mm + e.wheelbase_error_mm
         self.period_s = profile.timing.control_period_s
         self._slip_per_accel = e.slip_per_accel_s2
+        self._slip_accel_sigma = e.slip_accel_sigma_s2
         self._slip_sigma = e.slip_sigma
+        self._slips = bool(self._slip_per_accel or self._slip_accel_sigma or self._slip_sigma)
         self._rng = rng
         self._normals = np.empty(0)
         self._next_normal = 0
@@ -48,26 +55,31 @@ class Plant:
         self._next_normal += 1
         return value
 
-    def step(self, pulses_left: float, pulses_right: float) -> Pose:
-        """Move the body by one period of stepper pulses; return the new true pose."""
+    def step(self, pulses_left: float, pulses_right: float, cmd_left_mm_s: float,
+             cmd_right_mm_s: float) -> Pose:
+        """Move the body by one period of stepper pulses; return the new true pose.
+
+        ``cmd_*_mm_s`` are the ramped wheel speed commands the steppers ran at: their change
+        over the period is each wheel's acceleration, which drives the slip. (The whole pulse
+        counts jitter by a pulse from period to period; a stepper's rate does not.)
+        """
         period = self.period_s
         travel_left = pulses_left * self.mm_per_pulse_left
         travel_right = pulses_right * self.mm_per_pulse_right
-        if (self._slip_per_accel or self._slip_sigma) and (pulses_left or pulses_right
-                                                            or self._last_cmd_left
-                                                            or self._last_cmd_right):
-            cmd_left = travel_left / period
-            cmd_right = travel_right / period
-            accel_left = abs(cmd_left - self._last_cmd_left) / period
-            accel_right = abs(cmd_right - self._last_cmd_right) / period
-            self._last_cmd_left, self._last_cmd_right = cmd_left, cmd_right
-            slip_left = self._slip_per_accel * accel_left
-            slip_right = self._slip_per_accel * accel_right
+        if self._slips and (pulses_left or pulses_right):
+            accel_left = abs(cmd_left_mm_s - self._last_cmd_left) / period
+            accel_right = abs(cmd_right_mm_s - self._last_cmd_right) / period
+            slip_left = accel_left * self._slip_per_accel
+            slip_right = accel_right * self._slip_per_accel
+            if self._slip_accel_sigma:
+                slip_left += accel_left * self._slip_accel_sigma * self._half_normal()
+                slip_right += accel_right * self._slip_accel_sigma * self._half_normal()
             if self._slip_sigma:
                 slip_left += self._slip_sigma * self._half_normal()
                 slip_right += self._slip_sigma * self._half_normal()
             travel_left *= 1.0 - min(slip_left, 1.0)
             travel_right *= 1.0 - min(slip_right, 1.0)
+        self._last_cmd_left, self._last_cmd_right = cmd_left_mm_s, cmd_right_mm_s
         self.speed_left_mm_s = travel_left / period
         self.speed_right_mm_s = travel_right / period
         self.pose = arc_step(self.pose, travel_left, travel_right, self.wheelbase_mm)

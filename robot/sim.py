@@ -84,7 +84,7 @@ class SimRobot:
             self._sense()
         start = plant.pose
         pulses_left, pulses_right = ex.tick(self._sonar_range)
-        true = plant.step(pulses_left, pulses_right)
+        true = plant.step(pulses_left, pulses_right, ex.cmd_left_mm_s, ex.cmd_right_mm_s)
         self._last_true = start
         if self.telemetry is not None:
             target = ex.target

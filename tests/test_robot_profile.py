@@ -52,3 +52,35 @@ def test_error_model_only_keeps_one_source():
     assert slip.wear_per_run == 0.0 and slip.diameter_mismatch == 0.0
     with pytest.raises(ProfileError, match="unknown error source"):
         paper.only("gravity")
+
+
+def test_wear_shrinks_the_wheels_with_the_run_index_down_to_the_worn_ring():
+    import dataclasses
+
+    import numpy as np
+
+    from robot.plant import WEAR_LIMIT, Plant
+
+    profile = load_profile("ideal")
+    worn = profile.with_errors(dataclasses.replace(profile.errors, wear_per_run=1e-4))
+    rng = np.random.default_rng(0)
+    assert Plant(worn, rng, (0, 0, 0), run_index=0).mm_per_pulse_left == 1.0
+    assert Plant(worn, rng, (0, 0, 0), run_index=100).mm_per_pulse_left == pytest.approx(0.99)
+    assert Plant(worn, rng, (0, 0, 0), run_index=10**6).mm_per_pulse_left == pytest.approx(
+        1.0 - WEAR_LIMIT)
+
+
+def test_accel_driven_slip_scatters_only_where_the_wheels_change_speed():
+    import dataclasses
+
+    import numpy as np
+
+    from robot.plant import Plant
+
+    profile = load_profile("ideal")
+    slippy = profile.with_errors(dataclasses.replace(profile.errors, slip_accel_sigma_s2=1e-6))
+    plant = Plant(slippy, np.random.default_rng(1), (0, 0, 0))
+    plant.step(5, 5, 500.0, 500.0)  # from rest to 500 mm/s in one period (5e4 mm/s^2)
+    assert plant.speed_left_mm_s < 500.0 and plant.speed_left_mm_s != plant.speed_right_mm_s
+    plant.step(5, 5, 500.0, 500.0)  # cruising: no acceleration, no slip
+    assert plant.speed_left_mm_s == plant.speed_right_mm_s == 500.0
