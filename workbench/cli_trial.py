@@ -12,19 +12,15 @@ from __future__ import annotations
 import json
 import math
 import sys
-from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from workbench.cli import app, fail
 
 if TYPE_CHECKING:
-    from robot.commands import Command
-    from robot.frames import Pose
     from trials.trial import TrialSet
-    from workbench.session import Session
 
 
 class ProgressBar:
@@ -67,148 +63,6 @@ def _print_table(ts: TrialSet) -> None:
                     text += f"/{c['paper']:g}" + ("" if c["ok"] else "*")
                 parts.append(f"{text:>15}")
         typer.echo(f"{name:<12} " + " ".join(parts))
-
-
-def save_recording(ts: TrialSet, path: Path, spec: str) -> None:
-    """Write every run into a Rerun recording (workbench.recording's entity helpers): per
-    maneuver under ``world/trials/NAME``, the reference lines (static), each recorded run's
-    true pose (point and heading) and estimated position on the timelines ``run`` and
-    ``sim_time``, and the end point of every run on ``run``; the errors of every run as time
-    series ``errors/NAME/{x_e_cm,y_e_cm,theta_e_deg}`` on ``run``."""
-    import numpy as np
-    import rerun as rr
-    import rerun.blueprint as rrb
-
-    from trials.maneuvers import load_maneuver
-    from workbench.recording import APPLICATION_ID
-    from workbench.recording.entities import (
-        PATH_COLOR,
-        PATH_RADIUS_CM,
-        TARGET_COLOR,
-        send_points,
-        send_poses,
-        send_scalars,
-        time_indexes,
-    )
-
-    rec = rr.RecordingStream(APPLICATION_ID,
-                             recording_id=f"trial-{spec}-seed{ts.seed}-n{ts.n}")
-    rec.save(str(path))
-    rec.send_blueprint(rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial2DView(origin="/world", name="Runs"),
-                       rrb.TimeSeriesView(origin="/errors", name="End errors"),
-                       column_shares=[2, 1]),
-        rrb.TimePanel(timeline="run", play_state="following"), collapse_panels=True))
-    # the robot's frame has +y up, rerun's 2D views +y down (as workbench.recording does)
-    rec.log("world/trials", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
-    for name in ts.maneuvers:
-        m = load_maneuver(name)
-        root = f"world/trials/{name}"
-        rec.log(f"{root}/path", rr.LineStrips2D([np.array(line) for line in m.path_cm],
-                                               radii=PATH_RADIUS_CM, colors=PATH_COLOR),
-                static=True)
-        rec.log(f"{root}/target", rr.Points2D([[m.target_pose[0] / 10, m.target_pose[1] / 10]],
-                                             radii=1.0, colors=TARGET_COLOR), static=True)
-        runs = ts.runs_of(name)
-        for r in runs:
-            if r.trace is None:
-                continue
-            tr = r.trace
-            idx = [rr.TimeColumn("run", sequence=np.full(len(tr["time_s"]), r.run,
-                                                         dtype=np.int64)),
-                   *time_indexes(tr["time_s"], None)]
-            send_poses(rec, f"{root}/robots/1/true", idx, tr["true_x_mm"] / 10.0,
-                       tr["true_y_mm"] / 10.0, tr["true_theta_rad"], arrow_cm=8.0)
-            send_points(rec, f"{root}/robots/1/estimate", idx, tr["est_x_mm"] / 10.0,
-                        tr["est_y_mm"] / 10.0)
-        traced = [r for r in runs if r.trace is not None]
-        if traced:  # each run's whole path as one strip, shown while that run is current
-            rec.send_columns(
-                f"{root}/robots/1/trail",
-                indexes=[rr.TimeColumn("run", sequence=np.array([r.run for r in traced],
-                                                                dtype=np.int64))],
-                columns=rr.LineStrips2D.columns(strips=[
-                    np.column_stack((r.trace["true_x_mm"], r.trace["true_y_mm"]))[::5] / 10.0
-                    for r in traced]))
-        run_idx = [rr.TimeColumn("run", sequence=np.array([r.run for r in runs],
-                                                          dtype=np.int64))]
-        send_points(rec, f"{root}/end", run_idx,
-                    np.array([r.true_end[0] / 10.0 for r in runs]),
-                    np.array([r.true_end[1] / 10.0 for r in runs]))
-        for err in ("x_e_cm", "y_e_cm", "theta_e_deg"):
-            send_scalars(rec, f"errors/{name}/{err}", run_idx,
-                         np.array([getattr(r, err) for r in runs]))
-    rec.flush(timeout_sec=30.0)
-    rec.disconnect()
-
-
-class SessionDriver:
-    """A robot in a workbench session, as the trials' RunDriver (robot ``robot_id``; the
-    maneuver programs talk to robot 1, which is mapped to it)."""
-
-    def __init__(self, session: Session, robot_id: int) -> None:
-        self.session = session
-        self.robot_id = robot_id
-
-    def execute(self, commands: Iterable[tuple[int, Command]]) -> None:
-        self.session.execute((self.robot_id, c) for _, c in commands)
-
-    def true_pose(self) -> Pose | None:
-        self.session.wait_idle([self.robot_id])
-        return self.session.handle(self.robot_id).latest().true
-
-    def estimated_pose(self) -> Pose:
-        return self.session.handle(self.robot_id).latest().estimated
-
-
-def _ask(question: str) -> str:
-    """Ask on stderr, read one line from stdin (stdout stays for the table or the JSON)."""
-    from trials.errors import MeasurementError
-
-    sys.stderr.write(f"{question}: ")
-    sys.stderr.flush()
-    line = sys.stdin.readline()
-    if not line:
-        raise MeasurementError("no answer: stdin ended while asking for a measurement")
-    return line.strip()
-
-
-def _run_serial(spec_text: str, names: tuple[str, ...], n: int, profile: str, seed: int,
-                progress: bool) -> list[Any]:
-    from trials.errors import MeasurementError
-    from trials.external import parse_measured_pose, run_external
-    from trials.maneuvers import load_maneuver
-    from workbench.runner import make_session, parse_robot_spec
-
-    rid, _ = parse_robot_spec(spec_text)
-    session = make_session([spec_text], profile=profile, seed=seed)
-    driver = SessionDriver(session, rid)
-    asked: set[int] = set()
-
-    def prepare(m: Any, i: int) -> None:
-        if driver.true_pose() is None:
-            asked.add(i)
-            _ask(f"{m.name} run {i + 1}/{n}: put robot {rid} on the start pose "
-                 f"({m.start_pose[0] / 10:g} cm, {m.start_pose[1] / 10:g} cm, "
-                 f"{math.degrees(m.start_pose[2]):g} deg), then press Enter")
-
-    def measure(m: Any, i: int) -> Pose:
-        while True:
-            text = _ask(f"{m.name} run {i + 1}/{n}: measured end pose 'x_cm y_cm theta_deg'")
-            try:
-                return parse_measured_pose(text)
-            except MeasurementError as exc:  # ask again
-                typer.echo(f"  {exc}", err=True)
-
-    runs: list[Any] = []
-    try:
-        for name in names:
-            bar = ProgressBar(name) if progress else None
-            runs += run_external(driver, load_maneuver(name), n, measure=measure,
-                                 prepare=prepare, progress=bar)
-    finally:
-        session.close()
-    return runs
 
 
 @app.command()
@@ -280,13 +134,17 @@ def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str
                                record_first=n if save else PLOTTED_RUNS, pool=pool,
                                progress=ProgressBar("trial") if progress else None)
         else:
-            runs = _run_serial(robot, names, n, profile, seed, progress)
+            from workbench.trial_serial import run_serial
+
+            runs = run_serial(robot, names, n, profile, seed, ProgressBar if progress else None)
             frame, summary = summarize_runs(runs, names)
             ts = TrialSet(profile, seed, n, names, runs, frame, summary, robot=spec)
 
         def record() -> None:
             if save is not None:
                 save.parent.mkdir(parents=True, exist_ok=True)
+                from workbench.recording.trials import save_recording
+
                 save_recording(ts, save, maneuver)
 
         files = write_reports(ts, out, maneuver, pool=pool, while_plotting=record)
