@@ -13,13 +13,12 @@ import contextlib
 import itertools
 import math
 import os
-import struct
 import tempfile
-import zlib
 from pathlib import Path
 
 import numpy as np
 
+from trials.plotting.png import encode_png
 from workbench.errors import LayoutError
 from workbench.layout.font import HEIGHT, text_bitmap
 from workbench.layout.model import (
@@ -215,24 +214,6 @@ def render(layout: Layout, px_per_cm: float | None = None, max_px: int = 1200,
         cv.stamp(np.array([8.0, 8 + bar]), np.array([row - 3.0, row - 3.0]), WALL, 1.5)
         cv.text(8 + bar + 6, row - 4, "1 M", WALL)
     return cv.img
-
-
-def encode_png(rgb: np.ndarray) -> bytes:
-    """PNG bytes (8-bit RGB, no interlace, filter 0) of an (H, W, 3) uint8 array."""
-    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] != 3:
-        raise ValueError("expected an (H, W, 3) uint8 array")
-    h, w, _ = rgb.shape
-    raw = np.zeros((h, w * 3 + 1), dtype=np.uint8)
-    raw[:, 1:] = rgb.reshape(h, w * 3)
-
-    def chunk(tag: bytes, data: bytes) -> bytes:
-        return (struct.pack(">I", len(data)) + tag + data
-                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-
-    return (b"\x89PNG\r\n\x1a\n"
-            + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-            + chunk(b"IDAT", zlib.compress(raw.tobytes(), 6))
-            + chunk(b"IEND", b""))
 
 
 def write_png(path: str | os.PathLike[str], rgb: np.ndarray) -> None:
