@@ -1,4 +1,4 @@
-"""Timing of the report plots: ``python -m trials.plotting.bench`` prints one line per case.
+"""Timing of the report plots: ``python benchmarks/bench_plotting.py`` prints one line per case.
 
 The brief's case: a 1000x700 PNG of 30 trajectories of 1000 points each over a square path.
 Speed is measured here, not asserted in tests (house rules).
