@@ -156,6 +156,21 @@ class Obstacles:
         """True when there is nothing to see."""
         return len(self.segments) == 0 and len(self.circles) == 0
 
+    def in_frame(self, x_mm: float, y_mm: float, theta_rad: float) -> Obstacles:
+        """The same obstacles expressed in the frame whose origin is at (x_mm, y_mm) with
+        heading ``theta_rad`` in the present one (eq 3-14 applied to every point)."""
+        c, s = math.cos(theta_rad), math.sin(theta_rad)
+
+        def points(xy: np.ndarray) -> np.ndarray:
+            dx, dy = xy[:, 0] - x_mm, xy[:, 1] - y_mm
+            return np.column_stack((c * dx + s * dy, -s * dx + c * dy))
+
+        seg = self.segments
+        segments = np.hstack((points(seg[:, 0:2]), points(seg[:, 2:4]))) if len(seg) else seg
+        cir = self.circles
+        circles = np.column_stack((points(cir[:, 0:2]), cir[:, 2])) if len(cir) else cir
+        return Obstacles(segments=segments, circles=circles)
+
 
 @lru_cache(maxsize=64)
 def _ray_table(half_angle_rad: float, n_rays: int) -> tuple[np.ndarray, np.ndarray]:

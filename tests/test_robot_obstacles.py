@@ -92,3 +92,18 @@ def test_every_sonar_reading_and_pause_is_in_the_telemetry():
     assert np.allclose(cols["echo_x_mm"][seen], WALL_X_MM, atol=1e-6)
     paused = (cols["status"].astype(int) & int(Status.OBSTACLE)) != 0
     assert paused.any() and paused[-1]
+
+
+def test_obstacles_in_a_frame_give_the_same_ranges_as_the_pose_in_that_frame():
+    from robot.frames import to_frame
+    from robot.sonar import cast_beam
+
+    room = Obstacles.from_shapes(segments=[(0, 0, 5000, 0), (5000, 0, 5000, 4000)],
+                                 circles=[(1500, 2500, 150)])
+    frame = (1000.0, 1000.0, math.radians(30))
+    moved = room.in_frame(*frame)
+    for pose in [(2000.0, 1500.0, 0.3), (1200.0, 2000.0, 1.9), (4000.0, 500.0, -0.4)]:
+        local = to_frame(frame, pose)
+        a = cast_beam(room, *pose, math.radians(12), 3000.0, 7)
+        b = cast_beam(moved, *local, math.radians(12), 3000.0, 7)
+        assert a[0] == pytest.approx(b[0], abs=1e-6)
