@@ -103,10 +103,11 @@ def test_obstacles_in_a_frame_give_the_same_ranges_as_the_pose_in_that_frame():
     frame = (1000.0, 1000.0, math.radians(30))
     moved = room.in_frame(*frame)
     seen = 0
-    for pose in [(2000.0, 1500.0, 0.3), (1200.0, 2000.0, 1.9), (4000.0, 500.0, -0.4)]:
+    for pose in [(2000.0, 1500.0, 0.3), (4000.0, 500.0, -0.4), (4000.0, 1000.0, 0.0),
+                 (1500.0, 1500.0, math.pi / 2)]:
         local = to_frame(frame, pose)
         a = cast_beam(room, *pose, math.radians(12), 3000.0, 7)
         b = cast_beam(moved, *local, math.radians(12), 3000.0, 7)
         assert a[0] == pytest.approx(b[0], abs=1e-6)
         seen += math.isfinite(a[0])
-    assert seen >= 2
+    assert seen == 3
