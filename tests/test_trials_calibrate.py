@@ -3,12 +3,21 @@ of scoring agree."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from robot.profile import load_profile
 from trials.batch import make_pool
-from trials.calibrate import cell_objective, evaluate, nelder_mead, run_errors
+from trials.calibrate import (
+    PARAMS,
+    cell_objective,
+    evaluate,
+    negligible,
+    nelder_mead,
+    run_errors,
+)
 from trials.paper import cells, order_agrees
 
 
@@ -20,8 +29,8 @@ def pool():
 
 def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     score, summary = evaluate(load_profile("paper"), 30, 0, pool)
-    assert score == pytest.approx(8.8775, abs=1e-3)
-    assert sum(c["ok"] for c in cells(summary)) == 18
+    assert score == pytest.approx(17.4232, abs=1e-3)
+    assert sum(c["ok"] for c in cells(summary)) == 23
     assert all(order_agrees(summary).values())
 
 
@@ -35,3 +44,11 @@ def test_nelder_mead_finds_the_minimum_of_a_bowl():
     x, value = nelder_mead(lambda v: float(((v - np.array([1.0, -2.0])) ** 2).sum()),
                            np.zeros(2), 0.5, 200, lambda _s: None)
     assert x == pytest.approx([1.0, -2.0], abs=1e-3) and value < 1e-6
+
+
+def test_a_parameter_the_fit_drove_to_zero_is_named_so_the_refit_fixes_it_at_zero():
+    errors = dataclasses.replace(load_profile("paper").errors, slip_accel_sigma_s2=3e-17,
+                                 slip_per_accel_s2=0.0, slip_sigma=0.008)
+    dropped = negligible(errors)
+    assert "slip_accel_sigma_s2" in dropped and "slip_per_accel_s2" in dropped
+    assert "slip_sigma" not in dropped and "slip_accel_sigma_s2" in PARAMS
