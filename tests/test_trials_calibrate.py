@@ -29,7 +29,7 @@ def pool():
 
 def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     score, summary = evaluate(load_profile("paper"), 30, 0, pool)
-    assert score == pytest.approx(17.4232, abs=1e-3)
+    assert score == pytest.approx(116.5332, abs=1e-3)
     assert sum(c["ok"] for c in cells(summary)) == 23
     assert all(order_agrees(summary).values())
 

@@ -1,18 +1,21 @@
 """Fit the paper profile's error sources to Table 2: ``python -m trials.calibrate``.
 
-Parameters: the seven numeric error sources of ``[errors]`` (placement position and heading
-sigmas, slip per acceleration, random slip, wear per run, diameter mismatch, wheelbase error);
-pulse quantization stays on. Magnitudes are kept >= 0; diameter mismatch and wheelbase error
-are signed.
+Parameters: the eight numeric error sources of ``[errors]`` (placement position and heading
+sigmas, slip per acceleration, random slip per acceleration, random slip per period, wear per
+run, diameter mismatch, wheelbase error); pulse quantization stays on. Magnitudes are kept
+>= 0 (placement at least :data:`FLOOR`); diameter mismatch and wheelbase error are signed.
+Sources the fit drives to zero are fixed at exactly 0 and the others fitted again
+(:func:`calibrate`).
 
 Objective, for 30 runs of each maneuver with seed 0 (the reference trial, so the numbers are
 those of the committed reports): the sum over the 24 cells of Table 2 of log(ours / paper)^2,
 ours being the mean absolute error beside the paper's mean and the sample standard deviation
-beside its sigma (trials/paper.py), plus 10 for every pair of maneuvers out of the paper's
-order (by a 1% margin) in each of the six columns. Method: see :func:`fit` (per-run
-sensitivities on common random numbers, a linear model of every run's errors, multi-start
-Nelder-Mead on the model, then simulate-and-correct rounds). Prints the values as TOML lines
-for ``[errors]`` of ``robot/profiles/paper.toml`` and the 24 cells.
+beside its sigma (trials/paper.py), plus OUT_WEIGHT times the squared excess of each cell's
+|log ratio| over log 1.8 (capped, :data:`OUT_CAP`), plus ORDER_WEIGHT for every pair of
+maneuvers out of the paper's order (by a 1% margin) in each of the six columns. Method: see
+:func:`fit` (per-run sensitivities on common random numbers, a linear model of every run's
+errors, multi-start Nelder-Mead on the model, then simulate-and-correct rounds). Prints the
+values as TOML lines for ``[errors]`` of ``robot/profiles/paper.toml`` and the 24 cells.
 """
 
 from __future__ import annotations
@@ -156,8 +159,6 @@ error shared out among cells that are well within it."""
 OUT_MARGIN = 1.8
 """Cells count as safe within this factor (inside the required 2, so that the last digits
 cannot flip a cell out)."""
-
-
 OUT_CAP = 0.3
 """The excess stops counting beyond this (a cell 2.4x off): a cell the error model cannot
 reach does not drag the others out with it."""
@@ -170,7 +171,8 @@ def _log_score(logs: np.ndarray) -> float:
 
 
 ORDER_WEIGHT = 100.0
-"""Objective added per pair of maneuvers out of order (a factor-2 miss of one cell adds 0.48)."""
+"""Objective added per pair of maneuvers out of order: ten times what a cell 3 times off costs
+(log(3)^2 + OUT_WEIGHT * OUT_CAP^2 = 10.2), so the paper's order comes first."""
 ORDER_MARGIN = 1.01
 """In the fit, a maneuver counts as in order only when its value exceeds the one before by 1%:
 the optimum otherwise sits exactly on a tie that the last digit can flip."""
@@ -190,9 +192,12 @@ def cell_objective(errors: np.ndarray) -> float:
 
 
 FLOOR: dict[str, float] = {"placement_sigma_mm": 0.05, "placement_sigma_deg": 0.005}
-"""Lower bounds: a person with a marked start and a square cannot put a 20 cm robot down
-better than about 0.3 mm and 0.03 degree (one part in 2000 over its width). Without them the
-fit drives placement to zero, against the paper's first named cause."""
+"""Lower bounds of the placement sigmas: a robot pushed against a start jig still stands off
+by about 0.05 mm and 0.005 degree. Table 2 itself bounds placement from above: the straight's
+y_e sigma of 0.013 cm, over 30 runs, is what the sideways placement and the heading placement
+times the 45 cm could at most have been, so a floor of 0.3 mm (a marked start and a square,
+the earlier choice) alone makes that cell 2.3 times the paper's. Without any floor the fit
+drives placement to zero, against the paper's first named cause."""
 
 
 def _values(z: np.ndarray, floor: dict[str, float], params: Sequence[str] = PARAMS
@@ -225,7 +230,8 @@ def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
     dropped = negligible(errors)
     if not dropped:
         return errors, value, summary
-    log(f"driven to zero: {', '.join(dropped)}; fitting the others with them at 0")
+    log("driven to zero: " + ", ".join(f"{p} = {getattr(errors, p):.3g}" for p in dropped)
+        + "; fitting the others with them at 0")
     return fit(profile, params=tuple(p for p in PARAMS if p not in dropped), log=log, **kw)
 
 
@@ -253,7 +259,8 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
         start = dataclasses.replace(profile.errors, **{p: 0.0 for p in PARAMS})
         rng = np.random.default_rng(fit_seed)
         correction = np.zeros_like(base)
-        best_z = np.array([getattr(profile.errors, p) / STEP[p] for p in params])
+        best_z: np.ndarray | None = None  # not the profile's values: the fit must not
+        # depend on where the last fit left the profile
         best_sim = math.inf
         best_errors = start
         for rnd in range(rounds):
@@ -261,7 +268,8 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
                 v = _values(z, floor, params)
                 return cell_objective(base + corr + np.tensordot(v, grads, axes=1))
 
-            candidates = [best_z] + [rng.uniform(-3.0, 3.0, len(params)) for _ in range(starts)]
+            candidates = ([] if best_z is None else [best_z]) + [
+                rng.uniform(-3.0, 3.0, len(params)) for _ in range(starts)]
             found = [nelder_mead(model, z, 0.5, 300, lambda _s: None) for z in candidates]
             z, value = min(found, key=lambda t: t[1])
             z, value = nelder_mead(model, z, 0.1, 400, lambda _s: None)
