@@ -15,6 +15,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 
 from robot.profile import RobotProfile
+from robot.sonar import Obstacles
 from trials.maneuvers import load_maneuver
 from trials.simrun import RunResult, run_sim
 
@@ -35,11 +36,13 @@ class Job:
     n: int
     seed: int
     record_first: int = 0
+    obstacles: Obstacles | None = None  # what the sonar sees, in the maneuver's frame
 
 
 def _run_chunk(job: Job, start: int, stop: int) -> tuple[str, list[RunResult]]:
     maneuver = load_maneuver(job.maneuver)
-    return job.label, [run_sim(job.profile, maneuver, job.seed, i, record=i < job.record_first)
+    return job.label, [run_sim(job.profile, maneuver, job.seed, i, record=i < job.record_first,
+                               obstacles=job.obstacles)
                        for i in range(start, stop)]
 
 

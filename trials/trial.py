@@ -4,7 +4,7 @@ ablation. This is the library behind ``workbench trial``."""
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -17,6 +17,8 @@ from trials.stats import runs_frame, summarize
 
 if TYPE_CHECKING:
     import pandas as pd
+
+    from robot.sonar import Obstacles
 
 PLOTTED_RUNS = 100
 """Runs per maneuver whose telemetry is kept for the trajectory plot (the first ones)."""
@@ -61,13 +63,16 @@ def summarize_runs(runs: Sequence[RunResult], maneuvers: Sequence[str]
 def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int, *,
                   profile_name: str | None = None, ablation: bool = True,
                   record_first: int = PLOTTED_RUNS, pool: ProcessPoolExecutor | None = None,
-                  workers: int | None = None, progress: Progress | None = None) -> TrialSet:
+                  workers: int | None = None, progress: Progress | None = None,
+                  obstacles: Mapping[str, Obstacles] | None = None) -> TrialSet:
     """Run ``n`` simulated runs of each maneuver (and the ablation), all in one batch over the
-    process pool, and summarize them."""
+    process pool, and summarize them. ``obstacles`` (by maneuver, in its frame) is what the
+    sonar sees in the main runs; the ablation runs on open floor."""
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n}")
     names = tuple(maneuvers)
-    jobs = [Job(name, profile, name, n, seed, record_first) for name in names]
+    seen = obstacles or {}
+    jobs = [Job(name, profile, name, n, seed, record_first, seen.get(name)) for name in names]
     abl_n = min(n, ABLATION_MAX_N) if ablation else 0
     if ablation:
         jobs += ablation_jobs(profile, names, abl_n, seed)

@@ -84,6 +84,12 @@ def trial(
     ablation: Annotated[bool, typer.Option(
         "--ablation/--no-ablation", help="Also run each error source alone (simulated "
         "robots).")] = True,
+    layout: Annotated[Path | None, typer.Option(
+        help="Workspace layout (JSON): the simulated sonar sees it, the recording draws it.")
+    ] = None,
+    start: Annotated[str | None, typer.Option(
+        help="The layout pose each maneuver starts from (default: the pose 'start', if any, "
+        "else the layout's origin).")] = None,
 ) -> None:
     """Run MANEUVER n times, compare the end-point errors with the paper's Table 2, and write
     the reports into --out."""
@@ -98,7 +104,7 @@ def trial(
     progress = not json_out and sys.stdout.isatty()
     try:
         ts, files = _trial(maneuver, n, seed, profile, robot, spec, out, save, ablation,
-                           progress)
+                           progress, layout, start)
     except (TrialError, RobotError, PlotError) as exc:
         raise fail(str(exc)) from None
     except OSError as exc:
@@ -117,7 +123,8 @@ def trial(
 
 
 def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str, out: Path,
-           save: Path | None, ablation: bool, progress: bool) -> tuple[TrialSet, list[Path]]:
+           save: Path | None, ablation: bool, progress: bool, layout: Path | None = None,
+           start: str | None = None) -> tuple[TrialSet, list[Path]]:
     from robot.profile import load_profile
     from trials.batch import make_pool
     from trials.maneuvers import resolve_names
@@ -126,13 +133,21 @@ def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str
 
     names = resolve_names(maneuver)
     prof = load_profile(profile)
+    room = None
+    if layout is not None:
+        from workbench.trial_layout import maneuver_rooms
+
+        room = maneuver_rooms(layout, start, names)
+    elif start is not None:
+        raise fail(f"--start {start!r} names a layout pose: give --layout FILE too", 2)
     with make_pool() as pool:
         pool.submit(int).result()  # start the workers before the import thread below
         _preload(["pandas"] + (["rerun", "rerun.blueprint"] if save else []))
         if spec == "sim":
             ts = run_trial_set(prof, names, n, seed, profile_name=profile, ablation=ablation,
                                record_first=n if save else PLOTTED_RUNS, pool=pool,
-                               progress=ProgressBar("trial") if progress else None)
+                               progress=ProgressBar("trial") if progress else None,
+                               obstacles=room[2] if room else None)
         else:
             from workbench.trial_serial import run_serial
 
@@ -145,7 +160,7 @@ def _trial(maneuver: str, n: int, seed: int, profile: str, robot: str, spec: str
                 save.parent.mkdir(parents=True, exist_ok=True)
                 from workbench.recording.trials import save_recording
 
-                save_recording(ts, save, maneuver)
+                save_recording(ts, save, maneuver, room=room[:2] if room else None)
 
         files = write_reports(ts, out, maneuver, pool=pool, while_plotting=record)
     return ts, files

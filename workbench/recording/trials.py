@@ -6,14 +6,19 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
+    from robot.frames import Pose
     from trials.trial import TrialSet
+    from workbench.layout import Layout
 
 
-def save_recording(ts: TrialSet, path: Path, spec: str) -> None:
+def save_recording(ts: TrialSet, path: Path, spec: str,
+                   room: tuple[Layout, dict[str, Pose]] | None = None) -> None:
     """Write every run into a Rerun recording (workbench.recording's entity helpers): per
     maneuver under ``world/trials/NAME``, the reference lines (static), each recorded run's
     true pose (point and heading) and estimated position on the timelines ``run`` and
-    ``sim_time``, and the end point of every run on ``run``; the errors of every run as time
+    ``sim_time``, and the end point of every run on ``run``; with ``room`` (a layout and each
+    maneuver's placement in it, workbench.trial_layout) the layout drawn in each maneuver's
+    frame; the errors of every run as time
     series ``errors/NAME/{x_e_cm,y_e_cm,theta_e_deg}`` on ``run``."""
     import numpy as np
     import rerun as rr
@@ -44,6 +49,8 @@ def save_recording(ts: TrialSet, path: Path, spec: str) -> None:
     for name in ts.maneuvers:
         m = load_maneuver(name)
         root = f"world/trials/{name}"
+        if room is not None:
+            _log_room(rec, f"{root}/layout", *room, name)
         rec.log(f"{root}/path", rr.LineStrips2D([np.array(line) for line in m.path_cm],
                                                radii=PATH_RADIUS_CM, colors=PATH_COLOR),
                 static=True)
@@ -80,3 +87,21 @@ def save_recording(ts: TrialSet, path: Path, spec: str) -> None:
                          np.array([getattr(r, err) for r in runs]))
     rec.flush(timeout_sec=30.0)
     rec.disconnect()
+
+
+def _log_room(rec: object, entity: str, layout: Layout, places: dict[str, Pose],
+              name: str) -> None:
+    """The layout (cm) under ``entity``, moved into the maneuver's frame: the inverse of the
+    maneuver's placement T in the layout."""
+    import math
+
+    import rerun as rr
+
+    from workbench.layout.rerun_log import log_layout
+
+    tx, ty, theta = places[name]
+    c, s = math.cos(-theta), math.sin(-theta)
+    rec.log(entity, rr.Transform3D(  # type: ignore[attr-defined]
+        translation=[-(c * tx - s * ty) / 10.0, -(s * tx + c * ty) / 10.0, 0.0],
+        rotation=rr.RotationAxisAngle(axis=[0.0, 0.0, 1.0], radians=-theta)), static=True)
+    log_layout(rec, layout, entity=entity, units_per_cm=1.0)
