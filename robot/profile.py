@@ -119,6 +119,17 @@ class ErrorModel:
 
 
 @dataclass(frozen=True, slots=True)
+class Measurement:
+    """How a trial's end pose is measured (the paper's authors measured by hand): Gaussian
+    reading errors of the measured end pose, per axis of x and y (mm) and of the heading
+    (degrees). Not an error source of the robot: robot code never reads it (the robot cannot
+    see its true pose); only ``trials`` adds it to the true end pose of a simulated run."""
+
+    position_sigma_mm: float
+    heading_sigma_deg: float
+
+
+@dataclass(frozen=True, slots=True)
 class RobotProfile:
     """Everything that describes one robot; see ``robot/profiles/ideal.toml``."""
 
@@ -130,6 +141,7 @@ class RobotProfile:
     controller: Gains
     sonar: SonarSpec
     errors: ErrorModel
+    measurement: Measurement
 
     def with_errors(self, errors: ErrorModel) -> RobotProfile:
         """The same robot with another error model."""
@@ -180,6 +192,9 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
         "slip_sigma": _non_negative,
         "wear_per_run": _non_negative, "diameter_mismatch": _any,
         "wheelbase_error_mm": _any, "pulse_quantization": bool,
+    }),
+    "measurement": (Measurement, {
+        "position_sigma_mm": _non_negative, "heading_sigma_deg": _non_negative,
     }),
 }
 

@@ -34,6 +34,9 @@ def test_shipped_profiles_load_and_ideal_has_no_error_source():
     ("n_rays = 7", "n_rays = 7\ncolour = 3", r"sonar\.colour: unknown key"),
     ("k4_mm = 50.0", "", r"controller\.k4_mm: missing"),
     ("[timing]", "[timing", r"bad\.toml: "),
+    ("heading_sigma_deg = 0.0", "heading_sigma_deg = -0.1",
+     r"bad\.toml: measurement\.heading_sigma_deg: must be >= 0, got -0\.1"),
+    ("position_sigma_mm = 0.0", "", r"measurement\.position_sigma_mm: missing"),
 ])
 def test_bad_profile_values_name_the_file_and_key(tmp_path, old, new, message):
     with pytest.raises(ProfileError, match=message):

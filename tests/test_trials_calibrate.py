@@ -3,20 +3,23 @@ of scoring agree."""
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 import pytest
 
 from robot.profile import load_profile
 from trials.batch import make_pool
 from trials.calibrate import (
+    FLOOR,
+    MEASUREMENT_PARAMS,
     PARAMS,
+    _values,
     cell_objective,
     evaluate,
     negligible,
     nelder_mead,
     run_errors,
+    values_of,
+    with_values,
 )
 from trials.paper import cells, order_agrees
 
@@ -29,7 +32,7 @@ def pool():
 
 def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     score, summary = evaluate(load_profile("paper"), 30, 0, pool)
-    assert score == pytest.approx(116.5332, abs=1e-3)
+    assert score == pytest.approx(16.1424, abs=1e-3)
     assert sum(c["ok"] for c in cells(summary)) == 23
     assert all(order_agrees(summary).values())
 
@@ -47,8 +50,21 @@ def test_nelder_mead_finds_the_minimum_of_a_bowl():
 
 
 def test_a_parameter_the_fit_drove_to_zero_is_named_so_the_refit_fixes_it_at_zero():
-    errors = dataclasses.replace(load_profile("paper").errors, slip_accel_sigma_s2=3e-17,
-                                 slip_per_accel_s2=0.0, slip_sigma=0.008)
-    dropped = negligible(errors)
+    profile = with_values(load_profile("paper"), {
+        "slip_accel_sigma_s2": 3e-17, "slip_per_accel_s2": 0.0, "slip_sigma": 0.008,
+        "heading_sigma_deg": 1e-9, "position_sigma_mm": 0.1})
+    dropped = negligible(profile)
     assert "slip_accel_sigma_s2" in dropped and "slip_per_accel_s2" in dropped
+    assert "heading_sigma_deg" in dropped and "position_sigma_mm" not in dropped
     assert "slip_sigma" not in dropped and "slip_accel_sigma_s2" in PARAMS
+
+
+def test_the_measurement_sigmas_are_fitted_in_their_own_table_with_a_floor_of_zero():
+    assert {"heading_sigma_deg", "position_sigma_mm"} <= set(PARAMS)
+    fitted = with_values(load_profile("ideal"), {"heading_sigma_deg": 0.07,
+                                                 "slip_sigma": 0.005})
+    assert fitted.measurement.heading_sigma_deg == 0.07 and fitted.errors.slip_sigma == 0.005
+    assert values_of(fitted)["heading_sigma_deg"] == 0.07
+    assert FLOOR.get("heading_sigma_deg", 0.0) == 0.0 == FLOOR.get("position_sigma_mm", 0.0)
+    v = _values(np.array([-1.0 if p in MEASUREMENT_PARAMS else 1.0 for p in PARAMS]), FLOOR)
+    assert all(x > 0 for p, x in zip(PARAMS, v, strict=True) if p in MEASUREMENT_PARAMS)

@@ -1,5 +1,7 @@
 """The ablation: the same trials with one error source at a time (``ErrorModel.only``), so a
-report can say which source drives which error (paper section 5's discussion, measured)."""
+report can say which source drives which error (paper section 5's discussion, measured); and
+the measurement alone (the profile's ``[measurement]`` reading errors on a robot with no error
+source), which the robot source rows leave out."""
 
 from __future__ import annotations
 
@@ -8,12 +10,13 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from robot.profile import ErrorModel, RobotProfile
+from robot.profile import ErrorModel, Measurement, RobotProfile
 from trials.batch import Job
 from trials.simrun import RunResult
 from trials.stats import ERRORS
 
-SOURCES: tuple[str, ...] = ErrorModel.SOURCES
+SOURCES: tuple[str, ...] = (*ErrorModel.SOURCES, "measurement")
+"""The robot's error sources, then ``measurement`` (how the end pose is read, not the robot)."""
 
 
 def ablation_label(source: str, maneuver: str) -> str:
@@ -31,13 +34,20 @@ def draws_nothing(errors: ErrorModel) -> bool:
 def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int
                   ) -> list[Job]:
     """One job per (error source, maneuver): ``profile`` with only that source on, the same
-    seeds and run indexes as the full trial. A source whose runs are all alike
+    seeds and run indexes as the full trial, the end pose measured exactly (the row
+    ``measurement``: no robot error source, the profile's reading errors, which are the same
+    draws as in the full trial). A source whose runs are all alike
     (:func:`draws_nothing`: diameter, wheelbase, whole pulses) gets one run; see
     :func:`expand`."""
     jobs = []
+    exact = Measurement(0.0, 0.0)
     for src in SOURCES:
-        only = profile.with_errors(profile.errors.only(src))
-        count = 1 if draws_nothing(only.errors) else n
+        if src == "measurement":
+            only = dataclasses.replace(profile, errors=ErrorModel.none())
+        else:
+            only = dataclasses.replace(profile, errors=profile.errors.only(src),
+                                       measurement=exact)
+        count = 1 if draws_nothing(only.errors) and only.measurement == exact else n
         jobs += [Job(ablation_label(src, name), only, name, count, seed) for name in maneuvers]
     return jobs
 

@@ -2,8 +2,10 @@
 
 Parameters: the eight numeric error sources of ``[errors]`` (placement position and heading
 sigmas, slip per acceleration, random slip per acceleration, random slip per period, wear per
-run, diameter mismatch, wheelbase error); pulse quantization stays on. Magnitudes are kept
->= 0 (placement at least :data:`FLOOR`); diameter mismatch and wheelbase error are signed.
+run, diameter mismatch, wheelbase error) and the two reading errors of ``[measurement]`` (the
+end pose measured by hand: position and heading sigmas; not robot errors); pulse
+quantization stays on. Magnitudes are kept >= 0 (placement at least :data:`FLOOR`, the
+measurement sigmas at least 0); diameter mismatch and wheelbase error are signed.
 Sources the fit drives to zero are fixed at exactly 0 and the others fitted again
 (:func:`calibrate`).
 
@@ -15,7 +17,8 @@ beside its sigma (trials/paper.py), plus OUT_WEIGHT times the squared excess of 
 maneuvers out of the paper's order (by a 1% margin) in each of the six columns. Method: see
 :func:`fit` (per-run sensitivities on common random numbers, a linear model of every run's
 errors, multi-start Nelder-Mead on the model, then simulate-and-correct rounds). Prints the
-values as TOML lines for ``[errors]`` of ``robot/profiles/paper.toml`` and the 24 cells.
+values as TOML lines for ``[errors]`` and ``[measurement]`` of ``robot/profiles/paper.toml``
+and the 24 cells.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from robot.profile import ErrorModel, RobotProfile, load_profile
+from robot.profile import ErrorModel, Measurement, RobotProfile, load_profile
 from trials.batch import Job, make_pool, run_jobs
 from trials.maneuvers import MANEUVER_NAMES
 from trials.paper import PAPER_ORDER, PAPER_TABLE2, cells
@@ -41,7 +44,10 @@ from trials.stats import ERRORS, runs_frame, summarize
 
 PARAMS: tuple[str, ...] = ("placement_sigma_mm", "placement_sigma_deg", "slip_per_accel_s2",
                            "slip_accel_sigma_s2", "slip_sigma", "wear_per_run",
-                           "diameter_mismatch", "wheelbase_error_mm")
+                           "diameter_mismatch", "wheelbase_error_mm",
+                           "position_sigma_mm", "heading_sigma_deg")
+MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg")
+"""The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``)."""
 SIGNED = ("diameter_mismatch", "wheelbase_error_mm")
 
 
@@ -107,7 +113,7 @@ STEP: dict[str, float] = {
     "placement_sigma_mm": 0.5, "placement_sigma_deg": 0.1, "slip_per_accel_s2": 2e-6,
     "slip_accel_sigma_s2": 1e-5, "slip_sigma": 1e-3, "wear_per_run": 1e-4,
     "diameter_mismatch": 1e-3,
-    "wheelbase_error_mm": 1.0,
+    "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.5, "heading_sigma_deg": 0.1,
 }
 """The value of each parameter at which its sensitivity is measured."""
 
@@ -117,6 +123,27 @@ both on, each one's draws are not those it gets alone. So each one's sensitivity
 with the other at :data:`TINY` (on, drawing, but with no effect), and a profile with both on
 is, run by run, close to the sum of the two."""
 TINY = 1e-12
+
+
+def with_values(profile: RobotProfile, values: dict[str, float]) -> RobotProfile:
+    """``profile`` with the parameters of :data:`PARAMS` in ``values`` set (each in its table,
+    ``[errors]`` or ``[measurement]``)."""
+    err = {p: v for p, v in values.items() if p not in MEASUREMENT_PARAMS}
+    meas = {p: v for p, v in values.items() if p in MEASUREMENT_PARAMS}
+    return dataclasses.replace(profile, errors=dataclasses.replace(profile.errors, **err),
+                               measurement=dataclasses.replace(profile.measurement, **meas))
+
+
+def values_of(profile: RobotProfile, params: Sequence[str] = PARAMS) -> dict[str, float]:
+    """The values of ``params`` in ``profile``."""
+    return {p: float(getattr(profile.measurement if p in MEASUREMENT_PARAMS
+                             else profile.errors, p)) for p in params}
+
+
+def all_off(profile: RobotProfile) -> RobotProfile:
+    """``profile`` with every error source off (whole pulses on) and no measurement error."""
+    return dataclasses.replace(profile, errors=ErrorModel.none(),
+                               measurement=Measurement(0.0, 0.0))
 
 
 def run_errors(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExecutor | None
@@ -135,14 +162,13 @@ def sensitivities(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExe
     measured with that parameter alone at :data:`STEP` on the same seeds (common random
     numbers; the random slips see the draws they get together, :data:`SHARED_DRAWS`). Shapes
     (4, n, 3) and (len(params), 4, n, 3)."""
-    off = ErrorModel.none()
-    base = run_errors(profile.with_errors(off), n, seed, pool)
+    off = all_off(profile)
+    base = run_errors(off, n, seed, pool)
     grads = []
     for p in params:
         partners = ({q: TINY for q in SHARED_DRAWS if q != p and q in params}
                     if p in SHARED_DRAWS else {})
-        e = run_errors(profile.with_errors(dataclasses.replace(off, **{p: STEP[p]}, **partners)),
-                       n, seed, pool)
+        e = run_errors(with_values(off, {p: STEP[p], **partners}), n, seed, pool)
         grads.append((e - base) / STEP[p])
     return base, np.array(grads)
 
@@ -214,23 +240,25 @@ NEGLIGIBLE = 1e-3
 on any cell is then far below the printed digits); :func:`calibrate` fixes it at exactly 0."""
 
 
-def negligible(errors: ErrorModel, params: Sequence[str] = PARAMS) -> tuple[str, ...]:
+def negligible(profile: RobotProfile, params: Sequence[str] = PARAMS) -> tuple[str, ...]:
     """The parameters of ``params`` the fit drove to (nearly) zero (:data:`NEGLIGIBLE`)."""
-    return tuple(p for p in params if abs(getattr(errors, p)) < NEGLIGIBLE * STEP[p])
+    values = values_of(profile, params)
+    return tuple(p for p in params if abs(values[p]) < NEGLIGIBLE * STEP[p])
 
 
 def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
-              **kw: Any) -> tuple[ErrorModel, float, dict[str, Any]]:
+              **kw: Any) -> tuple[RobotProfile, float, dict[str, Any]]:
     """Fit all of :data:`PARAMS`; if the fit drives some to (nearly) zero, fix those at exactly
     0 and fit the others again. A source at zero is off: the plant draws nothing for it, so the
     other random slip gets other draws than with it on at 1e-16, and the second fit is tuned to
-    the draws of the profile as it is written. Returns (errors, objective, summary) of the last
-    fit; ``kw`` go to :func:`fit`."""
-    errors, value, summary = fit(profile, log=log, **kw)
-    dropped = negligible(errors)
+    the draws of the profile as it is written. Returns (fitted profile, objective, summary) of
+    the last fit; ``kw`` go to :func:`fit`."""
+    fitted, value, summary = fit(profile, log=log, **kw)
+    dropped = negligible(fitted)
     if not dropped:
-        return errors, value, summary
-    log("driven to zero: " + ", ".join(f"{p} = {getattr(errors, p):.3g}" for p in dropped)
+        return fitted, value, summary
+    got = values_of(fitted)
+    log("driven to zero: " + ", ".join(f"{p} = {got[p]:.3g}" for p in dropped)
         + "; fitting the others with them at 0")
     return fit(profile, params=tuple(p for p in PARAMS if p not in dropped), log=log, **kw)
 
@@ -238,9 +266,9 @@ def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
 def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
         rounds: int = 3, fit_seed: int = 1, floor: dict[str, float] | None = None,
         params: Sequence[str] = PARAMS, log: Callable[[str], None] = print
-        ) -> tuple[ErrorModel, float, dict[str, Any]]:
-    """Fit ``params`` of ``profile``'s error sources, the other parameters of :data:`PARAMS`
-    at 0; returns (errors, objective, summary).
+        ) -> tuple[RobotProfile, float, dict[str, Any]]:
+    """Fit ``params`` of ``profile``'s error sources and measurement, the other parameters of
+    :data:`PARAMS` at 0; returns (fitted profile, objective, summary).
 
     1. Sensitivities: every run's errors are, to first order, the all-off baseline plus the
        sum of each parameter times its per-run gradient (:func:`sensitivities`); this is exact
@@ -256,13 +284,13 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
     try:
         base, grads = sensitivities(profile, n, seed, pool, params)
         log(f"sensitivities measured ({len(params) + 1} trial sets)")
-        start = dataclasses.replace(profile.errors, **{p: 0.0 for p in PARAMS})
+        start = with_values(profile, {p: 0.0 for p in PARAMS})
         rng = np.random.default_rng(fit_seed)
         correction = np.zeros_like(base)
         best_z: np.ndarray | None = None  # not the profile's values: the fit must not
         # depend on where the last fit left the profile
         best_sim = math.inf
-        best_errors = start
+        best = start
         for rnd in range(rounds):
             def model(z: np.ndarray, corr: np.ndarray = correction) -> float:
                 v = _values(z, floor, params)
@@ -274,23 +302,26 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
             z, value = min(found, key=lambda t: t[1])
             z, value = nelder_mead(model, z, 0.1, 400, lambda _s: None)
             v = _values(z, floor, params)
-            errors = dataclasses.replace(start,
-                                         **{p: float(x) for p, x in zip(params, v, strict=True)})
-            simulated = run_errors(profile.with_errors(errors), n, seed, pool)
+            point = with_values(start, {p: float(x) for p, x in zip(params, v, strict=True)})
+            simulated = run_errors(point, n, seed, pool)
             sim_value = cell_objective(simulated)
             log(f"round {rnd}: model {value:.4f}, simulated {sim_value:.4f}")
             if sim_value < best_sim:
-                best_sim, best_errors, best_z = sim_value, errors, z
+                best_sim, best, best_z = sim_value, point, z
             correction = simulated - (base + np.tensordot(v, grads, axes=1))
-        final, summary = evaluate(profile.with_errors(best_errors), n, seed, pool)
+        final, summary = evaluate(best, n, seed, pool)
     finally:
         pool.shutdown()
-    return best_errors, final, summary
+    return best, final, summary
 
 
-def format_errors(errors: ErrorModel) -> str:
-    """The fitted values as TOML lines for ``[errors]``."""
-    return "\n".join(f"{p} = {float(getattr(errors, p)):.6g}" for p in PARAMS)
+def format_values(profile: RobotProfile) -> str:
+    """The fitted values as TOML lines for ``[errors]`` and ``[measurement]``."""
+    values = values_of(profile)
+    lines = ["[errors]"] + [f"{p} = {values[p]:.6g}" for p in PARAMS
+                            if p not in MEASUREMENT_PARAMS]
+    lines += ["[measurement]"] + [f"{p} = {values[p]:.6g}" for p in MEASUREMENT_PARAMS]
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -302,16 +333,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--starts", type=int, default=60, help="random starts of the model fit")
     ap.add_argument("--rounds", type=int, default=3, help="simulate-and-correct rounds")
+    ap.add_argument("--fit-seed", type=int, default=1, help="seed of the random starts")
     ap.add_argument("--no-floor", action="store_true",
                     help="let the placement sigmas go below FLOOR (down to zero)")
     ap.add_argument("--write-json", type=Path, help="write the fitted values and cells here")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     profile = load_profile(args.profile)
-    errors, value, summary = calibrate(profile, n=args.n, seed=args.seed, starts=args.starts,
-                                 rounds=args.rounds, floor={} if args.no_floor else None,
+    fitted, value, summary = calibrate(profile, n=args.n, seed=args.seed, starts=args.starts,
+                                 rounds=args.rounds, fit_seed=args.fit_seed,
+                                 floor={} if args.no_floor else None,
                                  log=lambda s: print(s, file=sys.stderr, flush=True))
-    print(format_errors(errors))
+    print(format_values(fitted))
     rows = cells(summary)
     ok = sum(c["ok"] for c in rows)
     print(f"# objective {value:.4f}; {ok}/{len(rows)} cells within x2; "
@@ -321,7 +354,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"paper {c['paper']:7.3f} ratio {c['ratio']:6.2f} {'ok' if c['ok'] else 'OUT'}")
     if args.write_json:
         args.write_json.write_text(json.dumps({
-            "errors": {p: getattr(errors, p) for p in PARAMS}, "objective": value,
+            "values": values_of(fitted), "objective": value,
             "cells": rows}, indent=1))
     return 0
 

@@ -1,11 +1,15 @@
-"""End-point errors as in paper Table 2: the true end pose against the target, in the
-target's path frame (x_e along the target heading, y_e to its left), cm and degrees."""
+"""End-point errors as in paper Table 2: the measured end pose against the target, in the
+target's path frame (x_e along the target heading, y_e to its left), cm and degrees; and the
+measurement itself (the paper's authors measured the end pose by hand)."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from robot.frames import Pose, to_frame, wrap_angle
+from robot.profile import Measurement
 
 
 def end_errors(target_pose: Pose, end_pose: Pose) -> tuple[float, float, float]:
@@ -22,3 +26,17 @@ def relative_end_pose(start_pose: Pose, true_start: Pose, true_end: Pose) -> Pos
     from robot.frames import compose
 
     return compose(start_pose, to_frame(true_start, true_end))
+
+
+def measured_end_pose(true_end: Pose, measurement: Measurement, rng: np.random.Generator
+                      ) -> Pose:
+    """The end pose as measured: ``true_end`` (x_mm, y_mm, theta_rad, reference frame) plus
+    Gaussian reading errors of ``measurement``'s sigmas (x and y each position_sigma_mm,
+    heading heading_sigma_deg). Called after the run: the three normals come from a child of
+    the run's Generator (``rng.spawn``, which leaves the run's own stream where it is), so the
+    reading errors never shift the robot's draws and are the same for a given (seed,
+    maneuver, run) whatever the robot's error sources drew. Zero sigmas return ``true_end``."""
+    dx, dy, dt = rng.spawn(1)[0].standard_normal(3)
+    s = measurement.position_sigma_mm
+    return (true_end[0] + s * float(dx), true_end[1] + s * float(dy),
+            true_end[2] + math.radians(measurement.heading_sigma_deg) * float(dt))

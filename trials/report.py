@@ -117,8 +117,11 @@ def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
     doc.p(f"Robot: {ts.robot}; profile `{ts.profile_name}`; {ts.n} runs per maneuver; seed "
           f"{ts.seed}. Regenerate with `{_command_line(ts, spec)}`. Each run puts the robot "
           "down at the start pose (with the profile's placement error), runs the maneuver's "
-          "program, waits for rest and measures the true end pose in the target's path frame: "
-          "x_e along the target heading, y_e to its left (cm), θ_e counter-clockwise (deg).")
+          "program, waits for rest and measures the end pose in the target's path frame: "
+          "x_e along the target heading, y_e to its left (cm), θ_e counter-clockwise (deg). "
+          "The errors are of the measured end pose: the true end pose plus the profile's "
+          "`[measurement]` reading errors (the paper's authors measured by hand; a property "
+          "of the measurement, not of the robot). The CSV has both, `meas_*` and `true_*`.")
 
     doc.h(2, "Maneuvers")
     items = []
@@ -190,8 +193,11 @@ def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
         doc.h(2, "Ablation: one error source at a time")
         doc.p(f"The same {ts.ablation_n} runs of each maneuver (same seeds and run indexes) "
               "with only one error source of the profile switched on (`ErrorModel.only`; "
-              "whole pulses stay on in every row). Each cell: RMS of the signed error, and in "
-              "brackets that source's share of the sum of squared RMS over the sources.")
+              "whole pulses stay on in every row) and the end pose measured exactly; the row "
+              "`measurement`: no robot error source, the end pose read with the profile's "
+              "`[measurement]` errors (the same draws as above). Each cell: RMS of the signed "
+              "error, and in brackets that source's share of the sum of squared RMS over the "
+              "sources.")
         for name in names:
             doc.h(3, load_maneuver(name).title)
             totals = {err: sum(ts.ablation[s][name][err]["rms"] ** 2 for s in SOURCES)
@@ -210,7 +216,8 @@ def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
         doc.ul(findings(ts.ablation, names))
 
     doc.h(2, "Files")
-    doc.ul([f"`{stem}.csv`: every run (errors, true and estimated end poses, seed, run index)",
+    doc.ul([f"`{stem}.csv`: every run (errors of the measured end pose; measured, true and "
+            "estimated end poses; seed, run index)",
             f"`{stem}.json`: the statistics (the `--json` output)",
             f"`{stem}.md`, `{stem}.html`: this report"])
     return doc

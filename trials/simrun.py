@@ -15,7 +15,7 @@ from robot.profile import RobotProfile
 from robot.sim import SimRobot
 from trials.errors import TrialError
 from trials.maneuvers import Maneuver
-from trials.measure import end_errors
+from trials.measure import end_errors, measured_end_pose
 from trials.seeds import run_rng
 
 MAX_RUN_S = 120.0
@@ -29,7 +29,10 @@ TRACE_COLUMNS = ("time_s", "true_x_mm", "true_y_mm", "true_theta_rad", "est_x_mm
 @dataclass(frozen=True)
 class RunResult:
     """One run: errors in cm and degrees, poses in mm and radians, ``trace`` (recorded runs
-    only) a dict of the :data:`TRACE_COLUMNS` arrays, one value per 10 ms tick."""
+    only) a dict of the :data:`TRACE_COLUMNS` arrays, one value per 10 ms tick. The errors
+    are those of ``measured_end`` (the true end pose plus the profile's ``[measurement]``
+    reading errors, trials.measure.measured_end_pose); ``true_end`` is where the body truly
+    stopped. ``measured_end`` None: measured as ``true_end`` (runs on serial robots)."""
 
     maneuver: str
     run: int
@@ -41,6 +44,7 @@ class RunResult:
     estimated_end: Pose
     time_s: float
     trace: dict[str, np.ndarray] | None = None
+    measured_end: Pose | None = None
 
 
 def execute(robot: SimRobot, commands: Iterable[tuple[int, Command]],
@@ -66,10 +70,12 @@ def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int
     robot = SimRobot(profile, run_rng(seed, maneuver.name, run_index), maneuver.start_pose,
                      run_index=run_index, record=record)
     execute(robot, maneuver.commands)
-    x_e, y_e, t_e = end_errors(maneuver.target_pose, robot.true_pose)
+    measured = measured_end_pose(robot.true_pose, profile.measurement, robot.rng)  # after
+    # the run, from a child stream: the robot's draws are not shifted
+    x_e, y_e, t_e = end_errors(maneuver.target_pose, measured)
     trace = None
     if record and robot.telemetry is not None:
         cols = robot.telemetry.columns()
         trace = {k: np.asarray(cols[k], dtype=np.float64) for k in TRACE_COLUMNS}
     return RunResult(maneuver.name, run_index, seed, x_e, y_e, t_e, robot.true_pose,
-                     robot.estimated_pose, robot.time_s, trace)
+                     robot.estimated_pose, robot.time_s, trace, measured)

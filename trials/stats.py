@@ -38,24 +38,30 @@ def t_975(dof: int) -> float:
 
 
 def runs_frame(runs: Sequence[RunResult]) -> pd.DataFrame:
-    """One row per run: maneuver, run, seed, the three errors, true and estimated end poses
-    (cm, degrees) and the run's simulated time."""
+    """One row per run: maneuver, run, seed, the three errors (of the measured end pose),
+    the measured, true and estimated end poses (cm, degrees) and the run's simulated time.
+    The measured end pose is the true one plus the profile's ``[measurement]`` reading errors
+    (trials.measure.measured_end_pose; the true one where the run has no ``measured_end``)."""
     import math as m
 
     import pandas as pd
 
     rows = []
     for r in runs:
+        meas = r.true_end if r.measured_end is None else r.measured_end
         rows.append({
             "maneuver": r.maneuver, "run": r.run, "seed": r.seed,
             "x_e_cm": r.x_e_cm, "y_e_cm": r.y_e_cm, "theta_e_deg": r.theta_e_deg,
+            "meas_x_cm": meas[0] / 10.0, "meas_y_cm": meas[1] / 10.0,
+            "meas_theta_deg": m.degrees(meas[2]),
             "true_x_cm": r.true_end[0] / 10.0, "true_y_cm": r.true_end[1] / 10.0,
             "true_theta_deg": m.degrees(r.true_end[2]),
             "est_x_cm": r.estimated_end[0] / 10.0, "est_y_cm": r.estimated_end[1] / 10.0,
             "est_theta_deg": m.degrees(r.estimated_end[2]), "time_s": r.time_s,
         })
     return pd.DataFrame(rows, columns=[
-        "maneuver", "run", "seed", *ERRORS, "true_x_cm", "true_y_cm", "true_theta_deg",
+        "maneuver", "run", "seed", *ERRORS, "meas_x_cm", "meas_y_cm", "meas_theta_deg",
+        "true_x_cm", "true_y_cm", "true_theta_deg",
         "est_x_cm", "est_y_cm", "est_theta_deg", "time_s"])
 
 
