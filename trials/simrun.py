@@ -13,6 +13,7 @@ from robot.commands import Command
 from robot.frames import Pose
 from robot.profile import RobotProfile
 from robot.sim import SimRobot
+from robot.sonar import Obstacles
 from trials.errors import TrialError
 from trials.maneuvers import Maneuver
 from trials.measure import end_errors, measured_end_pose
@@ -57,18 +58,27 @@ def execute(robot: SimRobot, commands: Iterable[tuple[int, Command]],
             while robot.executive.fifo.free <= 0:
                 robot.tick()
         elif not robot.run_until_idle(max_s):
-            raise TrialError(f"the robot did not come to rest within {max_s:g} s")
+            raise TrialError(_not_at_rest(robot, max_s))
         robot.submit(command)
     if not robot.run_until_idle(max_s):
-        raise TrialError(f"the robot did not come to rest within {max_s:g} s")
+        raise TrialError(_not_at_rest(robot, max_s))
+
+
+def _not_at_rest(robot: SimRobot, max_s: float) -> str:
+    from robot.status import status_names
+
+    x, y, _ = robot.true_pose
+    return (f"the robot did not come to rest within {max_s:g} s: it stands at "
+            f"({x / 10:.1f}, {y / 10:.1f}) cm in the maneuver's frame, status "
+            f"{' '.join(status_names(robot.executive.flags))}")
 
 
 def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int,
-            record: bool = False) -> RunResult:
+            record: bool = False, obstacles: Obstacles | None = None) -> RunResult:
     """Run ``maneuver`` once on a simulated robot; the run's randomness comes from
     (seed, maneuver, run index) and ``run_index`` is also the robot's wheel-wear run count."""
     robot = SimRobot(profile, run_rng(seed, maneuver.name, run_index), maneuver.start_pose,
-                     run_index=run_index, record=record)
+                     run_index=run_index, record=record, obstacles=obstacles)
     execute(robot, maneuver.commands)
     measured = measured_end_pose(robot.true_pose, profile.measurement, robot.rng)  # after
     # the run, from a child stream: the robot's draws are not shifted
