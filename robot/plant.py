@@ -36,10 +36,8 @@ class Plant:
         self.period_s = profile.timing.control_period_s
         self._slip_per_accel = e.slip_per_accel_s2
         self._slip_accel_sigma = e.slip_accel_sigma_s2
-        self._slip_steer_sigma = e.slip_steer_sigma_s2
         self._slip_sigma = e.slip_sigma
-        self._slips = bool(self._slip_per_accel or self._slip_accel_sigma
-                           or self._slip_steer_sigma or self._slip_sigma)
+        self._slips = bool(self._slip_per_accel or self._slip_accel_sigma or self._slip_sigma)
         self._rng = rng
         self._normals = np.empty(0)
         self._next_normal = 0
@@ -76,12 +74,6 @@ class Plant:
             if self._slip_accel_sigma:
                 slip_left += accel_left * self._slip_accel_sigma * self._half_normal()
                 slip_right += accel_right * self._slip_accel_sigma * self._half_normal()
-            if self._slip_steer_sigma:
-                steer = abs((cmd_right_mm_s - cmd_left_mm_s)
-                            - (self._last_cmd_right - self._last_cmd_left)) / period
-                if steer:
-                    slip_left += steer * self._slip_steer_sigma * self._half_normal()
-                    slip_right += steer * self._slip_steer_sigma * self._half_normal()
             if self._slip_sigma:
                 slip_left += self._slip_sigma * self._half_normal()
                 slip_right += self._slip_sigma * self._half_normal()

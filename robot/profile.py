@@ -75,9 +75,6 @@ class ErrorModel:
     - slip_per_accel_s2: wheel slip fraction per mm/s^2 of the wheel's acceleration.
     - slip_accel_sigma_s2: random slip fraction per mm/s^2 of acceleration (half-normal), so
       slip scatters most where the wheels speed up and slow down.
-    - slip_steer_sigma_s2: random slip fraction per mm/s^2 of steering, the change of the
-      wheels' speed difference (half-normal): the wheels scrub as the robot starts and ends a
-      turn, and not on a straight line.
     - slip_sigma: random slip fraction per period (half-normal: slip only loses travel).
     - wear_per_run: fraction of mm/pulse lost per run as the rubber rings wear.
     - diameter_mismatch: the right wheel's true mm/pulse over the left's, minus one.
@@ -89,7 +86,6 @@ class ErrorModel:
     placement_sigma_deg: float
     slip_per_accel_s2: float
     slip_accel_sigma_s2: float
-    slip_steer_sigma_s2: float
     slip_sigma: float
     wear_per_run: float
     diameter_mismatch: float
@@ -107,8 +103,7 @@ class ErrorModel:
         off = ErrorModel.none()
         keep = {
             "placement": ("placement_sigma_mm", "placement_sigma_deg"),
-            "slip": ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_steer_sigma_s2",
-                     "slip_sigma"),
+            "slip": ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma"),
             "wear": ("wear_per_run",),
             "diameter": ("diameter_mismatch",),
             "wheelbase": ("wheelbase_error_mm",),
@@ -120,7 +115,7 @@ class ErrorModel:
     @staticmethod
     def none() -> ErrorModel:
         """No error source: the ideal robot (pulses stay whole)."""
-        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
+        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -194,7 +189,6 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
     "errors": (ErrorModel, {
         "placement_sigma_mm": _non_negative, "placement_sigma_deg": _non_negative,
         "slip_per_accel_s2": _non_negative, "slip_accel_sigma_s2": _non_negative,
-        "slip_steer_sigma_s2": _non_negative,
         "slip_sigma": _non_negative,
         "wear_per_run": _non_negative, "diameter_mismatch": _any,
         "wheelbase_error_mm": _any, "pulse_quantization": bool,

@@ -87,19 +87,3 @@ def test_accel_driven_slip_scatters_only_where_the_wheels_change_speed():
     assert plant.speed_left_mm_s < 500.0 and plant.speed_left_mm_s != plant.speed_right_mm_s
     plant.step(5, 5, 500.0, 500.0)  # cruising: no acceleration, no slip
     assert plant.speed_left_mm_s == plant.speed_right_mm_s == 500.0
-
-
-def test_steering_slip_scatters_in_turns_and_not_on_a_straight_line():
-    import dataclasses
-
-    import numpy as np
-
-    from robot.plant import Plant
-
-    profile = load_profile("ideal")
-    scrub = profile.with_errors(dataclasses.replace(profile.errors, slip_steer_sigma_s2=1e-5))
-    plant = Plant(scrub, np.random.default_rng(2), (0, 0, 0))
-    plant.step(1, 1, 100.0, 100.0)  # speeding up straight: the speed difference stays 0
-    assert plant.speed_left_mm_s == plant.speed_right_mm_s == 100.0
-    plant.step(1, 2, 100.0, 200.0)  # starting a turn: the difference changes by 100 mm/s
-    assert plant.speed_left_mm_s < 100.0 and plant.speed_right_mm_s < 200.0
