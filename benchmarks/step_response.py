@@ -42,7 +42,8 @@ def main() -> None:
     g = profile.controller
     print(f"profile {profile.name}: k1={g.k1} k2={g.k2_mm_per_rad} mm/rad k3={g.k3_s} s "
           f"k4={g.k4_mm} mm, wheel accel {profile.motion.wheel_accel_mm_s2:g} mm/s^2")
-    print("speed mm/s | overshoot mm | settle within 2 mm after (mm travelled) | peak curvature 1/m")
+    print("speed mm/s | overshoot mm | settle within 2 mm after (mm travelled) | "
+          "peak curvature 1/m")
     for speed in (200, 500, 800, 1000):
         over, settle, kappa = step_response(profile, speed)
         print(f"{speed:10d} | {over:12.2f} | {settle:39.0f} | {kappa:6.2f}")
