@@ -21,12 +21,12 @@ from dataclasses import dataclass
 from robot import commands as c
 from robot.commands import Command
 from robot.controller import track_curvature
-from robot.errors import CommandRefused, OutOfRange, WrongMode
+from robot.errors import OutOfRange, WrongMode
 from robot.fifo import CommandFifo
 from robot.frames import Pose, compose, to_frame, wrap_angle
 from robot.kinematics import odometry_step, wheel_speeds_for_curvature
 from robot.profile import RobotProfile
-from robot.ramp import approach_speed, braking_distance, braking_speed, ramp_toward
+from robot.ramp import approach_speed, braking_distance, ramp_toward
 from robot.status import Status, status_word
 
 REST_TOLERANCE_MM = 0.5
@@ -468,7 +468,3 @@ def braking_distance_mm(profile: RobotProfile, speed_mm_s: float) -> float:
     decel = profile.motion.path_decel_mm_s2
     return braking_distance(speed_mm_s, decel) + speed_mm_s * profile.timing.control_period_s
 
-
-__all__ = [
-    "CommandRefused", "Executive", "PoseReport", "braking_distance_mm", "braking_speed",
-]

@@ -11,11 +11,15 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from robot import commands as c
 from robot.commands import Command
 from robot.errors import OutOfRange
 from workbench.errors import WorkbenchError
+
+if TYPE_CHECKING:
+    from interpreter import Program
 
 
 class ProgramFileError(WorkbenchError):
@@ -73,7 +77,7 @@ def read_text(path: Path) -> str:
         raise ProgramFileError(f"{path}: not UTF-8 text (byte {exc.start})") from None
 
 
-def parse_program_file(path: Path, statement_budget: int | None = None):
+def parse_program_file(path: Path) -> Program:
     """Read and parse a robot-language program; raises ``interpreter.ProgramError`` with every
     static problem, or :class:`ProgramFileError` when the file can't be read."""
     from interpreter import parse
@@ -84,7 +88,9 @@ def parse_program_file(path: Path, statement_budget: int | None = None):
 
 def load_program(path: Path, statement_budget: int | None = None
                  ) -> Iterator[tuple[int, Command]]:
-    """The command stream of a program file (``.cmd``: plain commands; else the language)."""
+    """The command stream of a program file (``.cmd``: plain commands; else the language).
+    ``statement_budget``: statements a program may run between two commands (default the
+    interpreter's)."""
     if path.suffix == ".cmd":
         return iter(plain_commands(read_text(path), str(path)))
     from interpreter import DEFAULT_STATEMENT_BUDGET, run

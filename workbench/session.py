@@ -9,14 +9,16 @@ move both robots at once.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 from robot.commands import Command, Get, GGet
 from robot.errors import CommandRefused
 from robot.executive import PoseReport
+from robot.status import status_names, unpack_status_word
 from workbench.errors import WorkbenchError
 from workbench.robots import RobotHandle, RobotState
 
@@ -174,32 +176,20 @@ class Session:
 
 def describe(command: Command) -> str:
     """A command as the language writes it (cm, degrees), for logs."""
-    import math
-
-    name = command.mnemonic
-    fields = []
-    for field, value in _fields(command):
-        if field.endswith("_mm"):
-            fields.append(f"{value / 10:g}")
-        elif field.endswith("_rad"):
-            fields.append(f"{math.degrees(value):g}")
+    words = [command.mnemonic]
+    for field in fields(command):
+        value = getattr(command, field.name)
+        if field.name.endswith("_mm"):
+            words.append(f"{value / 10:g}")
+        elif field.name.endswith("_rad"):
+            words.append(f"{math.degrees(value):g}")
         else:
-            fields.append(f"{value:g}")
-    return " ".join([name, *fields])
-
-
-def _fields(command: Command) -> list[tuple[str, float]]:
-    from dataclasses import fields
-
-    return [(f.name, getattr(command, f.name)) for f in fields(command)]
+            words.append(f"{value:g}")
+    return " ".join(words)
 
 
 def describe_report(command: Command, report: PoseReport) -> str:
     """A GET/GGET reply in cm and degrees with the status flags."""
-    import math
-
-    from robot.status import status_names, unpack_status_word
-
     flags, count = unpack_status_word(report.status_word)
     return (f"{command.mnemonic}: x={report.x_mm / 10:.1f} cm y={report.y_mm / 10:.1f} cm "
             f"theta={math.degrees(report.theta_rad):.1f} deg "
