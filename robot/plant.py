@@ -22,16 +22,22 @@ class Plant:
     """The true body of one robot.
 
     ``run_index`` counts the runs this robot has driven before (wheel wear grows with it).
-    All randomness comes from ``rng``; with no slip noise the plant draws nothing, and a body
-    at rest draws nothing either, so how long a robot idles never shifts its random stream.
+    All randomness comes from ``rng``: one normal when the body is made (the run's own
+    diameter mismatch, drawn whether or not ``diameter_mismatch_sigma`` is zero, so that the
+    sigma never shifts the draws after it), then the slip noise; with no slip noise the plant
+    draws nothing more, and a body at rest draws nothing either, so how long a robot idles
+    never shifts its random stream.
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
                  run_index: int = 0) -> None:
         g, e = profile.geometry, profile.errors
         worn = 1.0 - min(e.wear_per_run * run_index, WEAR_LIMIT)
-        self.mm_per_pulse_left = g.mm_per_pulse_left * worn * (1.0 - 0.5 * e.diameter_mismatch)
-        self.mm_per_pulse_right = g.mm_per_pulse_right * worn * (1.0 + 0.5 * e.diameter_mismatch)
+        mismatch = e.diameter_mismatch + e.diameter_mismatch_sigma * float(rng.standard_normal())
+        self.diameter_mismatch = mismatch
+        """This body's right wheel mm/pulse over the left's, minus one (before wear)."""
+        self.mm_per_pulse_left = g.mm_per_pulse_left * worn * (1.0 - 0.5 * mismatch)
+        self.mm_per_pulse_right = g.mm_per_pulse_right * worn * (1.0 + 0.5 * mismatch)
         self.wheelbase_mm = g.wheelbase_mm + e.wheelbase_error_mm
         self.period_s = profile.timing.control_period_s
         self._slip_per_accel = e.slip_per_accel_s2

@@ -78,6 +78,9 @@ class ErrorModel:
     - slip_sigma: random slip fraction per period (half-normal: slip only loses travel).
     - wear_per_run: fraction of mm/pulse lost per run as the rubber rings wear.
     - diameter_mismatch: the right wheel's true mm/pulse over the left's, minus one.
+    - diameter_mismatch_sigma: the run-to-run part of it: each time the robot is put down,
+      a normal draw times this is added to diameter_mismatch (the rubber rings' rolling radii
+      vary from run to run; paper section 5's third cause, "the parameters change").
     - wheelbase_error_mm: true wheelbase minus the nominal one.
     - pulse_quantization: whole pulses per period (true: the stepper's nature).
     """
@@ -89,6 +92,7 @@ class ErrorModel:
     slip_sigma: float
     wear_per_run: float
     diameter_mismatch: float
+    diameter_mismatch_sigma: float
     wheelbase_error_mm: float
     pulse_quantization: bool
 
@@ -105,7 +109,7 @@ class ErrorModel:
             "placement": ("placement_sigma_mm", "placement_sigma_deg"),
             "slip": ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma"),
             "wear": ("wear_per_run",),
-            "diameter": ("diameter_mismatch",),
+            "diameter": ("diameter_mismatch", "diameter_mismatch_sigma"),
             "wheelbase": ("wheelbase_error_mm",),
             "quantization": (),
         }[source]
@@ -115,7 +119,7 @@ class ErrorModel:
     @staticmethod
     def none() -> ErrorModel:
         """No error source: the ideal robot (pulses stay whole)."""
-        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
+        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,6 +195,7 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
         "slip_per_accel_s2": _non_negative, "slip_accel_sigma_s2": _non_negative,
         "slip_sigma": _non_negative,
         "wear_per_run": _non_negative, "diameter_mismatch": _any,
+        "diameter_mismatch_sigma": _non_negative,
         "wheelbase_error_mm": _any, "pulse_quantization": bool,
     }),
     "measurement": (Measurement, {

@@ -87,3 +87,27 @@ def test_accel_driven_slip_scatters_only_where_the_wheels_change_speed():
     assert plant.speed_left_mm_s < 500.0 and plant.speed_left_mm_s != plant.speed_right_mm_s
     plant.step(5, 5, 500.0, 500.0)  # cruising: no acceleration, no slip
     assert plant.speed_left_mm_s == plant.speed_right_mm_s == 500.0
+
+
+def test_each_body_draws_its_own_diameter_mismatch_once_even_with_a_zero_sigma():
+    import dataclasses
+
+    import numpy as np
+
+    from robot.plant import Plant
+
+    profile = load_profile("ideal")
+    fixed = profile.with_errors(dataclasses.replace(profile.errors, diameter_mismatch=0.002))
+    varying = fixed.with_errors(dataclasses.replace(fixed.errors, diameter_mismatch_sigma=1e-3))
+    rng_fixed, rng_varying = np.random.default_rng(5), np.random.default_rng(5)
+    assert Plant(fixed, rng_fixed, (0, 0, 0)).diameter_mismatch == 0.002
+    body = Plant(varying, rng_varying, (0, 0, 0))
+    expected = 0.002 + 1e-3 * np.random.default_rng(5).standard_normal()
+    assert body.diameter_mismatch == pytest.approx(expected) and body.diameter_mismatch != 0.002
+    assert body.mm_per_pulse_right / body.mm_per_pulse_left == pytest.approx(
+        (1 + 0.5 * expected) / (1 - 0.5 * expected))
+    # one normal drawn either way: what comes after (slip noise) sees the same stream
+    assert rng_fixed.standard_normal() == rng_varying.standard_normal()
+    others = {Plant(varying, np.random.default_rng(s), (0, 0, 0)).diameter_mismatch
+              for s in range(5)}
+    assert len(others) == 5

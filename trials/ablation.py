@@ -25,10 +25,12 @@ def ablation_label(source: str, maneuver: str) -> str:
 
 
 def draws_nothing(errors: ErrorModel) -> bool:
-    """True when runs under ``errors`` are all the same: no placement error, no random slip
-    and no wear (the run index does not matter), so one run stands for every run."""
+    """True when runs under ``errors`` are all the same: no placement error, no random slip,
+    no run-to-run diameter mismatch and no wear (the run index does not matter), so one run
+    stands for every run."""
     return (errors.placement_sigma_mm == 0 and errors.placement_sigma_deg == 0
-            and errors.slip_sigma == 0 and errors.wear_per_run == 0)
+            and errors.slip_sigma == 0 and errors.slip_accel_sigma_s2 == 0
+            and errors.diameter_mismatch_sigma == 0 and errors.wear_per_run == 0)
 
 
 def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int
@@ -37,7 +39,7 @@ def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
     seeds and run indexes as the full trial, the end pose measured exactly (the row
     ``measurement``: no robot error source, the profile's reading errors, which are the same
     draws as in the full trial). A source whose runs are all alike
-    (:func:`draws_nothing`: diameter, wheelbase, whole pulses) gets one run; see
+    (:func:`draws_nothing`: wheelbase, whole pulses, a fixed diameter mismatch) gets one run; see
     :func:`expand`."""
     jobs = []
     exact = Measurement(0.0, 0.0)

@@ -1,13 +1,13 @@
 """Fit the paper profile's error sources to Table 2: ``python -m trials.calibrate``.
 
-Parameters: the eight numeric error sources of ``[errors]`` (placement position and heading
+Parameters: the nine numeric error sources of ``[errors]`` (placement position and heading
 sigmas, slip per acceleration, random slip per acceleration, random slip per period, wear per
-run, diameter mismatch, wheelbase error) and the two reading errors of ``[measurement]`` (the
-end pose measured by hand: position and heading sigmas; not robot errors); pulse
-quantization stays on. Magnitudes are kept >= 0 (placement at least :data:`FLOOR`, the
-measurement sigmas at least 0); diameter mismatch and wheelbase error are signed.
-Sources the fit drives to zero are fixed at exactly 0 and the others fitted again
-(:func:`calibrate`).
+run, diameter mismatch and its run-to-run sigma, wheelbase error) and the two reading errors
+of ``[measurement]`` (the end pose measured by hand: position and heading sigmas; not robot
+errors); pulse quantization stays on. Magnitudes are kept >= 0 (placement at least
+:data:`FLOOR`, the measurement sigmas at least 0); diameter mismatch and wheelbase error are
+signed. Sources the fit drives to zero are fixed at exactly 0 and the others fitted again,
+until none is driven to zero (:func:`calibrate`).
 
 Objective, for 30 runs of each maneuver with seed 0 (the reference trial, so the numbers are
 those of the committed reports): the sum over the 24 cells of Table 2 of log(ours / paper)^2,
@@ -44,8 +44,8 @@ from trials.stats import ERRORS, runs_frame, summarize
 
 PARAMS: tuple[str, ...] = ("placement_sigma_mm", "placement_sigma_deg", "slip_per_accel_s2",
                            "slip_accel_sigma_s2", "slip_sigma", "wear_per_run",
-                           "diameter_mismatch", "wheelbase_error_mm",
-                           "position_sigma_mm", "heading_sigma_deg")
+                           "diameter_mismatch", "diameter_mismatch_sigma",
+                           "wheelbase_error_mm", "position_sigma_mm", "heading_sigma_deg")
 MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg")
 """The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``)."""
 SIGNED = ("diameter_mismatch", "wheelbase_error_mm")
@@ -112,7 +112,7 @@ def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, i
 STEP: dict[str, float] = {
     "placement_sigma_mm": 0.5, "placement_sigma_deg": 0.1, "slip_per_accel_s2": 2e-6,
     "slip_accel_sigma_s2": 1e-5, "slip_sigma": 1e-3, "wear_per_run": 1e-4,
-    "diameter_mismatch": 1e-3,
+    "diameter_mismatch": 1e-3, "diameter_mismatch_sigma": 1e-4,
     "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.5, "heading_sigma_deg": 0.1,
 }
 """The value of each parameter at which its sensitivity is measured."""
@@ -248,19 +248,21 @@ def negligible(profile: RobotProfile, params: Sequence[str] = PARAMS) -> tuple[s
 
 def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
               **kw: Any) -> tuple[RobotProfile, float, dict[str, Any]]:
-    """Fit all of :data:`PARAMS`; if the fit drives some to (nearly) zero, fix those at exactly
-    0 and fit the others again. A source at zero is off: the plant draws nothing for it, so the
-    other random slip gets other draws than with it on at 1e-16, and the second fit is tuned to
-    the draws of the profile as it is written. Returns (fitted profile, objective, summary) of
-    the last fit; ``kw`` go to :func:`fit`."""
-    fitted, value, summary = fit(profile, log=log, **kw)
-    dropped = negligible(fitted)
-    if not dropped:
-        return fitted, value, summary
-    got = values_of(fitted)
-    log("driven to zero: " + ", ".join(f"{p} = {got[p]:.3g}" for p in dropped)
-        + "; fitting the others with them at 0")
-    return fit(profile, params=tuple(p for p in PARAMS if p not in dropped), log=log, **kw)
+    """Fit all of :data:`PARAMS`; while the fit drives some to (nearly) zero, fix those at
+    exactly 0 and fit the others again. A source at zero is off: the plant draws nothing for
+    it, so the other random slip gets other draws than with it on at 1e-16, and the last fit
+    is tuned to the draws of the profile as it is written. Returns (fitted profile, objective,
+    summary) of the last fit; ``kw`` go to :func:`fit`."""
+    params = PARAMS
+    while True:
+        fitted, value, summary = fit(profile, params=params, log=log, **kw)
+        dropped = negligible(fitted, params)
+        if not dropped:
+            return fitted, value, summary
+        got = values_of(fitted)
+        log("driven to zero: " + ", ".join(f"{p} = {got[p]:.3g}" for p in dropped)
+            + "; fitting the others with them at 0")
+        params = tuple(p for p in params if p not in dropped)
 
 
 def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
@@ -271,9 +273,10 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
     :data:`PARAMS` at 0; returns (fitted profile, objective, summary).
 
     1. Sensitivities: every run's errors are, to first order, the all-off baseline plus the
-       sum of each parameter times its per-run gradient (:func:`sensitivities`); this is exact
-       for the placement sigmas, wear and random slip with common random numbers, and close
-       for the rest.
+       sum of each parameter times its per-run gradient (:func:`sensitivities`); with
+       common random numbers this is exact to first order for the placement sigmas, wear,
+       random slip, the run-to-run diameter mismatch and the reading errors, and close for
+       the rest.
     2. Minimise the objective of that linear model by Nelder-Mead from ``starts`` random
        points (drawn from ``fit_seed``), cheap because no robot is simulated.
     3. Simulate the best point, take the difference between simulation and model as a fixed
