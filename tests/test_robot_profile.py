@@ -20,7 +20,7 @@ def test_shipped_profiles_load_and_ideal_has_no_error_source():
     ideal, paper = load_profile("ideal"), load_profile("paper")
     assert ideal.errors.placement_sigma_mm == 0.0 and ideal.errors.slip_sigma == 0.0
     assert ideal.errors.pulse_quantization
-    assert paper.errors.slip_sigma > 0.0
+    assert paper.errors.slip_per_accel_s2 > 0.0 and paper.errors.diameter_mismatch_sigma > 0.0
     assert ideal.timing.control_period_s == 0.01 and ideal.timing.sonar_period_s == 0.005
     assert (ideal.motion.speed_min_mm_s, ideal.motion.speed_max_mm_s) == (200.0, 1000.0)
 
@@ -51,8 +51,13 @@ def test_unknown_profile_name_lists_the_known_ones():
 def test_error_model_only_keeps_one_source():
     paper = load_profile("paper").errors
     slip = paper.only("slip")
-    assert slip.slip_sigma == paper.slip_sigma and slip.placement_sigma_mm == 0.0
+    assert slip.slip_per_accel_s2 == paper.slip_per_accel_s2 > 0.0
+    assert slip.placement_sigma_mm == 0.0 and slip.diameter_mismatch_sigma == 0.0
     assert slip.wear_per_run == 0.0 and slip.diameter_mismatch == 0.0
+    diameter = paper.only("diameter")
+    assert diameter.diameter_mismatch == paper.diameter_mismatch
+    assert diameter.diameter_mismatch_sigma == paper.diameter_mismatch_sigma > 0.0
+    assert diameter.slip_per_accel_s2 == 0.0 and diameter.wheelbase_error_mm == 0.0
     with pytest.raises(ProfileError, match="unknown error source"):
         paper.only("gravity")
 

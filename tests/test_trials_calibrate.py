@@ -32,8 +32,8 @@ def pool():
 
 def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     score, summary = evaluate(load_profile("paper"), 30, 0, pool)
-    assert score == pytest.approx(16.1424, abs=1e-3)
-    assert sum(c["ok"] for c in cells(summary)) == 23
+    assert score == pytest.approx(3.8949, abs=1e-3)
+    assert sum(c["ok"] for c in cells(summary)) == 24
     assert all(order_agrees(summary).values())
 
 

@@ -79,3 +79,14 @@ def test_the_ablation_measures_robot_sources_exactly_and_the_measurement_alone()
     alone = jobs["only:measurement:straight"]
     assert alone.profile.measurement == paper.measurement and alone.n == 5
     assert alone.profile.errors.slip_sigma == 0.0 and alone.profile.errors.pulse_quantization
+
+
+def test_the_ablation_runs_every_run_of_a_source_that_draws_and_one_of_a_fixed_one():
+    paper = load_profile("paper")
+    assert paper.errors.diameter_mismatch_sigma > 0.0
+    jobs = {j.label: j for j in ablation_jobs(paper, ["straight"], 5, 0)}
+    assert jobs["only:diameter:straight"].n == 5
+    assert jobs["only:wheelbase:straight"].n == 1
+    fixed = paper.with_errors(dataclasses.replace(paper.errors, diameter_mismatch_sigma=0.0))
+    assert {j.label: j for j in ablation_jobs(fixed, ["straight"], 5, 0)}[
+        "only:diameter:straight"].n == 1
