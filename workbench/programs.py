@@ -68,13 +68,25 @@ def plain_commands(text: str, filename: str) -> list[tuple[int, Command]]:
 
 
 def read_text(path: Path) -> str:
-    """A program file's text, or a clear error naming the file."""
+    """A program file's text without a UTF-8 byte-order mark (not part of the program).
+    Raises :class:`ProgramFileError` naming the file and the cause (no such file, a
+    directory, permission, or the first byte that is not UTF-8, with its offset and line)."""
     try:
-        return path.read_bytes().decode("utf-8")
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ProgramFileError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise ProgramFileError(f"{path}: is a directory, not a program file") from None
+    except PermissionError:
+        raise ProgramFileError(f"{path}: permission denied") from None
     except OSError as exc:
         raise ProgramFileError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as exc:
-        raise ProgramFileError(f"{path}: not UTF-8 text (byte {exc.start})") from None
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ProgramFileError(f"{path}: not UTF-8 text (byte 0x{data[exc.start]:02x} at "
+                               f"offset {exc.start}, line {line})") from None
 
 
 def parse_program_file(path: Path) -> Program:
@@ -82,8 +94,7 @@ def parse_program_file(path: Path) -> Program:
     static problem, or :class:`ProgramFileError` when the file can't be read."""
     from interpreter import parse
 
-    text = read_text(path)
-    return parse(text.removeprefix("\ufeff"), str(path))
+    return parse(read_text(path), str(path))
 
 
 def load_program(path: Path, statement_budget: int | None = None

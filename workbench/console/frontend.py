@@ -274,7 +274,7 @@ class Console:
             self.emit(f"error: {path}: no such file (the editor did not save it)")
             return
         try:
-            source = read_text(path).removeprefix("\ufeff")
+            source = read_text(path)
         except Exception as exc:
             self.emit(f"error: {exc}")
             return
