@@ -2,7 +2,7 @@
 
 What a reader sees: a light 50 cm grid (darker every metre), walls as thick dark lines,
 polygons filled light grey, circles (pillars) filled dark grey, text labels as a red cross
-with their text beside it (5x7 pixel capitals, see ``font``), named poses as a blue disc with
+with their text beside it (the plotting package's 5x7 font), named poses as a blue disc with
 a heading tick and the name, each item's id in small grey digits (``#3``), the layout's name
 top left and a 1 m scale bar bottom left. +y points up.
 """
@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from trials.plotting.font import ASCENT, text_mask
 from trials.plotting.png import encode_png
 from workbench.errors import LayoutError
-from workbench.layout.font import HEIGHT, text_bitmap
 from workbench.layout.model import (
     Circle,
     Label,
@@ -118,7 +118,7 @@ class Canvas:
     def text(self, col: float, row: float, text: str, color: tuple[int, int, int],
              scale: int = 1) -> None:
         """Text with its top-left corner at pixel (col, row), clipped to the image."""
-        bm = text_bitmap(text, scale)
+        bm = np.kron(text_mask(text), np.ones((scale, scale), dtype=bool)).astype(bool)
         c0, r0 = round(col), round(row)
         h, w = bm.shape
         cs, rs = max(0, -c0), max(0, -r0)
@@ -193,7 +193,7 @@ def render(layout: Layout, px_per_cm: float | None = None, max_px: int = 1200,
             arm = np.arange(-5, 6)
             cv.stamp(c + arm, r + arm, LABEL, 0.8)
             cv.stamp(c + arm, r - arm, LABEL, 0.8)
-            cv.text(c + 9, r - HEIGHT, it.text, LABEL, scale=2)
+            cv.text(c + 9, r - ASCENT, it.text, LABEL, scale=2)
         elif isinstance(it, Pose):
             cv.disc(it.x_cm, it.y_cm, 6, POSE)
             th = math.radians(it.theta_deg)
