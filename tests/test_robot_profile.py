@@ -116,3 +116,30 @@ def test_each_body_draws_its_own_diameter_mismatch_once_even_with_a_zero_sigma()
     others = {Plant(varying, np.random.default_rng(s), (0, 0, 0)).diameter_mismatch
               for s in range(5)}
     assert len(others) == 5
+
+
+def test_a_run_to_run_diameter_mismatch_turns_the_heading_in_proportion_to_the_distance():
+    import dataclasses
+    import math
+
+    import numpy as np
+
+    from robot import commands as c
+    from robot.sim import SimRobot
+
+    profile = load_profile("ideal")
+    varying = profile.with_errors(dataclasses.replace(profile.errors,
+                                                      diameter_mismatch_sigma=1e-3))
+
+    def end_after(length_mm: float) -> tuple[float, float]:
+        robot = SimRobot(varying, np.random.default_rng(3))
+        robot.submit(c.Logon())
+        robot.submit(c.Stop(length_mm, 0.0, 0.0))
+        assert robot.run_until_idle(60.0)
+        _x, y, theta = robot.plant.pose
+        return y, math.degrees(theta)
+
+    (y1, th1), (y2, th2) = end_after(1000.0), end_after(2000.0)
+    assert abs(th1) > 0.02  # the draw (same seed, same draw) turns the robot measurably
+    assert th2 / th1 == pytest.approx(2.0, rel=0.05)  # heading grows as the distance
+    assert y2 / y1 == pytest.approx(4.0, rel=0.1)  # sideways error as its square
