@@ -24,12 +24,16 @@ def view(
 ) -> None:
     """Open RECORDING in the Rerun viewer (native, web, or a headless screenshot)."""
     from workbench.recording import view as v
+    from workbench.recording.replay import open_recording
     from workbench.recording.signals import terminate_as_interrupt
 
     if web and screenshot is not None:
         from workbench.errors import UsageError
 
         raise UsageError("--web and --screenshot: choose one")
+    note = open_recording(recording).note
+    if note:
+        typer.echo(f"workbench: warning: {note}", err=True)
     with terminate_as_interrupt():
         if screenshot is not None:
             v.screenshot(recording, screenshot, window_size=window_size)
@@ -48,12 +52,15 @@ def replay(
     ] = None,
 ) -> None:
     """Read RECORDING back: a summary, or with --csv the whole table of ticks."""
-    from workbench.recording.replay import read_table, summary
+    from workbench.recording.replay import open_recording, read_table, summary
 
+    opened = open_recording(recording)
+    if opened.note:
+        typer.echo(f"workbench: warning: {opened.note}", err=True)
     if csv is None:
-        typer.echo(summary(recording))
+        typer.echo(summary(opened))
         return
-    table = read_table(recording)
+    table = read_table(opened)
     try:
         table.to_csv(csv, index=False)
     except OSError as exc:

@@ -11,6 +11,7 @@ and the status flags in force (``status``, names separated by spaces).
 from __future__ import annotations
 
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,11 +36,15 @@ _ROBOT_PATH = re.compile(r"^/world/robots/(\d+)/")
 
 @dataclass
 class Recording:
-    """An opened recording: its first store and its entity paths."""
+    """An opened recording: its first store and its entity paths. ``note`` is set when the
+    file was not whole (a run that was killed): what was read, and what was left out."""
 
     path: Path
     store: Any
     entity_paths: list[str]
+    note: str | None = None
+    whole_bytes: int | None = None
+    """Set when the file ends in the middle of a message: the length of its whole messages."""
 
     @property
     def robot_ids(self) -> list[int]:
@@ -57,13 +62,63 @@ def open_recording(path: Path | str) -> Recording:
         raise RecordingError(f"{p}: is a directory, not a recording file")
     import rerun.chunk as rc
 
+    note = None
     try:
-        store = rc.RrdReader(str(p)).store()
-        paths = list(store.schema().entity_paths())
+        with warnings.catch_warnings():  # a file without a footer: the note below says so
+            warnings.filterwarnings("ignore", message="RRD file has no footer")
+            store = rc.RrdReader(str(p)).store()
     except Exception as exc:  # rerun reports a bad file with plain exceptions
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RecordingError(f"{p}: not a readable Rerun recording ({first})") from None
-    return Recording(p, store, paths)
+        store, note, whole = _read_unfinished(p, exc)
+    else:
+        whole = None
+    try:
+        paths = list(store.schema().entity_paths())
+    except Exception as exc:
+        raise RecordingError(f"{p}: not a readable Rerun recording ({_first_line(exc)})"
+                             ) from None
+    return Recording(p, store, paths, note, whole)
+
+
+def _first_line(exc: Exception) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _read_unfinished(path: Path, exc: Exception) -> tuple[Any, str, int | None]:
+    """The store of a file rerun's indexed reader refused, read by a whole-file scan: a file
+    without a footer as it is, one that ends mid-message up to its last whole message
+    (:mod:`workbench.recording.salvage`). (store, note, length of the whole messages when
+    the file ends mid-message); :class:`RecordingError` with rerun's reason when neither
+    reads."""
+    import tempfile
+
+    import rerun.chunk as rc
+
+    from workbench.recording.salvage import STREAM_HEADER_BYTES, whole_messages_length
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # rerun warns of the missing footer; we say it below
+        try:
+            store = rc.RrdReader(str(path)).stream().collect()
+            return store, (f"{path}: the recording has no footer (the run that wrote it did "
+                           "not close it: was it killed?); read by a whole-file scan"), None
+        except Exception:
+            pass
+        data = path.read_bytes()
+        whole = whole_messages_length(data)
+        if STREAM_HEADER_BYTES < whole < len(data):
+            with tempfile.TemporaryDirectory() as tmp:
+                part = Path(tmp) / path.name
+                part.write_bytes(data[:whole])
+                try:
+                    store = rc.RrdReader(str(part)).stream().collect()
+                except Exception:
+                    store = None
+            if store is not None:
+                return store, (f"{path}: the recording ends in the middle of a message (the "
+                               f"run that wrote it was killed?); read its first {whole} "
+                               f"bytes, the last {len(data) - whole} left out"), whole
+    raise RecordingError(f"{path}: not a readable Rerun recording ({_first_line(exc)})")
 
 
 def entity_table(recording: Recording, entity: str) -> Any:
@@ -167,11 +222,15 @@ def _status_per_tick(recording: Recording, robot_id: int, t_ns: np.ndarray) -> l
     return [texts[i] if i >= 0 else "" for i in pos.tolist()]
 
 
-def read_table(path: Path | str) -> Any:
+def _opened(recording: Recording | Path | str) -> Recording:
+    return recording if isinstance(recording, Recording) else open_recording(recording)
+
+
+def read_table(recording: Recording | Path | str) -> Any:
     """The whole recording as one DataFrame (rows by robot, then time)."""
     import pandas as pd
 
-    recording = open_recording(path)
+    recording = _opened(recording)
     frames = [robot_table(recording, rid) for rid in recording.robot_ids]
     if not frames:
         return pd.DataFrame({c: [] for c in TABLE_COLUMNS})
@@ -187,10 +246,10 @@ def console_lines(recording: Recording) -> list[tuple[float, str]]:
                     strict=True))
 
 
-def summary(path: Path | str) -> str:
+def summary(recording: Recording | Path | str) -> str:
     """A few lines per robot: ticks, time span, final poses, distance, top wheel speed,
     statuses seen; and the number of console lines."""
-    recording = open_recording(path)
+    recording = _opened(recording)
     lines = [f"{recording.path}: {len(recording.robot_ids)} robot(s)"]
     for rid in recording.robot_ids:
         df = robot_table(recording, rid)

@@ -7,12 +7,14 @@ by its own process id.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import os
 import socket
 import subprocess
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from workbench.errors import RecordingError
@@ -42,11 +44,22 @@ def viewer_env() -> dict[str, str]:
     return {**os.environ, "RUST_LOG": os.environ.get("RUST_LOG", "error")}
 
 
-def check_recording(path: Path) -> None:
-    """Raise :class:`RecordingError` unless ``path`` is a readable recording."""
+@contextlib.contextmanager
+def readable_file(path: Path) -> Iterator[Path]:
+    """``path`` once it is known to be a readable recording (:class:`RecordingError` if not);
+    for one that ends in the middle of a message (a killed run), a temporary copy of its whole
+    messages: on the truncated file itself the viewer would wait for the rest forever."""
     from workbench.recording.replay import open_recording
 
-    open_recording(path)
+    whole = open_recording(path).whole_bytes
+    if whole is None:
+        yield path
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / path.name
+        with path.open("rb") as f:
+            copy.write_bytes(f.read(whole))
+        yield copy
 
 
 def _stop(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
@@ -63,13 +76,13 @@ def _stop(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
 
 def open_viewer(path: Path) -> None:
     """Open the native viewer on ``path`` and wait until it is closed."""
-    check_recording(path)
-    proc = subprocess.Popen([rerun_binary(), str(path), "--bind", "127.0.0.1"],
-                            env=viewer_env())
-    try:
-        code = proc.wait()
-    finally:
-        _stop(proc)
+    with readable_file(path) as readable:
+        proc = subprocess.Popen([rerun_binary(), str(readable), "--bind", "127.0.0.1"],
+                                env=viewer_env())
+        try:
+            code = proc.wait()
+        finally:
+            _stop(proc)
     if code != 0:
         raise RecordingError(f"the Rerun viewer exited with code {code} (no display? "
                              "try --web, or --screenshot PNG)")
@@ -130,9 +143,13 @@ def serve_web(path: Path, announce: Callable[[str], None], *, web_port: int = 0,
               grpc_port: int = 0, timeout_s: float = 30.0) -> None:
     """Serve ``path`` to the web viewer on 127.0.0.1, announce its address, and wait until
     interrupted (Ctrl-C, SIGTERM as KeyboardInterrupt), then stop the server."""
-    check_recording(path)
-    web_port = web_port or free_port()
-    grpc_port = grpc_port or free_port()
+    with readable_file(path) as readable:
+        _serve_web(readable, announce, web_port or free_port(), grpc_port or free_port(),
+                   timeout_s)
+
+
+def _serve_web(path: Path, announce: Callable[[str], None], web_port: int, grpc_port: int,
+               timeout_s: float) -> None:
     proc = subprocess.Popen(
         [rerun_binary(), str(path), "--serve-web", "--bind", "127.0.0.1",
          "--port", str(grpc_port), "--web-viewer-port", str(web_port)],
@@ -157,20 +174,21 @@ def screenshot(path: Path, png: Path, *, window_size: str = "1280x800",
     that everything has loaded, to save a screenshot (rerun's experimental ViewerClient):
     ``--screenshot-to`` alone shoots right after opening and, on a busy machine, can catch
     views still loading. Without that client it falls back to ``--screenshot-to``."""
-    check_recording(path)
-    png = png.resolve()
-    if not png.parent.is_dir():
-        raise RecordingError(f"{png}: cannot write the screenshot: no directory {png.parent}")
-    if png.exists():
-        png.unlink()
-    try:
-        from rerun.experimental import ViewerClient
-    except ImportError:  # pragma: no cover - older or newer rerun without it
-        ViewerClient = None
-    if ViewerClient is None:  # pragma: no cover
-        _screenshot_cli(path, png, window_size, timeout_s)
-    else:
-        _screenshot_client(ViewerClient, path, png, window_size, timeout_s)
+    with readable_file(path) as readable:
+        png = png.resolve()
+        if not png.parent.is_dir():
+            raise RecordingError(f"{png}: cannot write the screenshot: no directory "
+                                 f"{png.parent}")
+        if png.exists():
+            png.unlink()
+        try:
+            from rerun.experimental import ViewerClient
+        except ImportError:  # pragma: no cover - older or newer rerun without it
+            ViewerClient = None
+        if ViewerClient is None:  # pragma: no cover
+            _screenshot_cli(readable, png, window_size, timeout_s)
+        else:
+            _screenshot_client(ViewerClient, readable, png, window_size, timeout_s)
     if not png.exists() or png.stat().st_size == 0:
         raise RecordingError("the headless viewer wrote no screenshot")
 

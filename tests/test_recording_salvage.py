@@ -1,0 +1,109 @@
+"""A recording left by a killed run (no footer, maybe cut in the middle of a message) is
+still replayed and viewed, with a warning that says what was read."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.console_helpers import workbench_exe
+from workbench.recording.salvage import whole_messages_length
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
+HEADER = b"RRF2" + bytes([0, 41, 0, 0]) + bytes([1, 2, 0, 0])
+
+
+def _message(kind: int, payload: bytes) -> bytes:
+    return struct.pack("<QQ", kind, len(payload)) + payload
+
+
+def test_whole_messages_stop_before_a_message_cut_short():
+    whole = HEADER + _message(1, b"a" * 10) + _message(2, b"b" * 30)
+    assert whole_messages_length(whole) == len(whole)
+    assert whole_messages_length(whole + _message(2, b"c" * 50)[:40]) == len(whole)
+    assert whole_messages_length(whole + b"\x02\x00") == len(whole)  # a header cut short
+    appended = whole + HEADER + _message(1, b"d")
+    assert whole_messages_length(appended) == len(appended)
+    assert whole_messages_length(b"PK\x03\x04" + whole) == 0  # not a recording at all
+    assert whole_messages_length(HEADER[:8]) == 0
+
+
+@pytest.fixture(scope="module")
+def killed_recording(tmp_path_factory) -> Path:
+    """A real recording of a run killed with SIGKILL while it was writing."""
+    path = tmp_path_factory.mktemp("killed") / "patrol.rrd"
+    proc = subprocess.Popen(
+        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(path),
+         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (path.exists() and path.stat().st_size > 2_000_000):
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline, "the recording did not grow"
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    return path
+
+
+def _replay_csv(recording: Path, out: Path) -> tuple[subprocess.CompletedProcess[str],
+                                                       list[dict[str, str]]]:
+    done = subprocess.run([workbench_exe(), "replay", str(recording),
+                           "--csv", str(out)], cwd=ROOT, env=ENV, capture_output=True,
+                          text=True, timeout=300)
+    rows = list(csv.DictReader(out.open())) if out.exists() else []
+    return done, rows
+
+
+def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tmp_path):
+    done, rows = _replay_csv(killed_recording, tmp_path / "killed.csv")
+    assert done.returncode == 0, done.stderr
+    assert "workbench: warning: " in done.stderr and "killed" in done.stderr
+    assert "Traceback" not in done.stderr and "RerunWarning" not in done.stderr
+    times = np.array([float(r["time_s"]) for r in rows])
+    assert len(rows) > 1000 and (np.diff(times) > 0).all()
+
+
+def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_recording,
+                                                                     tmp_path):
+    data = killed_recording.read_bytes()
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(data[:len(data) // 2])
+    assert whole_messages_length(cut.read_bytes()) < len(data) // 2  # ends mid-message
+    done, rows = _replay_csv(cut, tmp_path / "cut.csv")
+    assert done.returncode == 0, done.stderr
+    assert "ends in the middle of a message" in done.stderr
+    _, all_rows = _replay_csv(killed_recording, tmp_path / "all.csv")
+    assert 100 < len(rows) < len(all_rows)
+    assert rows == all_rows[:len(rows)]  # the part that was read is what was recorded
+
+
+def test_a_recording_cut_short_is_viewed_from_its_whole_messages(killed_recording, tmp_path):
+    from tests.test_recording_view import _ensure_vulkan_driver
+
+    pil = pytest.importorskip("PIL.Image")
+    _ensure_vulkan_driver()
+    data = killed_recording.read_bytes()
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(data[:len(data) // 3])
+    png = tmp_path / "cut.png"
+    done = subprocess.run([workbench_exe(), "view", str(cut),
+                           "--screenshot", str(png)], cwd=ROOT, env=ENV,
+                          capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stderr
+    assert "ends in the middle of a message" in done.stderr
+    rgb = np.asarray(pil.open(png).convert("RGB")).astype(int)
+    robot = (rgb[..., 2] - rgb[..., 0] > 100) & (rgb[..., 2] > 140)  # robot 1's blue
+    assert robot.sum() > 400, "the robot's trail is not drawn"
