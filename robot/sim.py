@@ -22,6 +22,13 @@ if TYPE_CHECKING:
 NAN = math.nan
 INF = math.inf
 
+REST_ROW_PERIOD_S = 1.0
+"""While a robot's wheels take no pulses and nothing else about it changes (poses, wheel
+commands, status, active command, FIFO depth, target, whether the sonar has an echo), its
+telemetry keeps one row a second instead of one a tick; the last unchanged row before the
+next change is kept too, so that holding each row's values until the next row gives back
+every tick. A robot idling in a long console session then costs 1 row/s, not 100."""
+
 
 def placed_pose(profile: RobotProfile, rng: np.random.Generator, pose: Pose) -> Pose:
     """Where the robot really stands when a person puts it down at ``pose``: the profile's
@@ -43,12 +50,14 @@ class SimRobot:
       error.
     - ``obstacles``: what the sonar sees (``robot.sonar.Obstacles``), or None for open floor.
     - ``run_index``: runs this robot drove before (wheel wear).
-    - ``record``: keep per-tick telemetry.
+    - ``record``: keep telemetry, one row per tick, and while the robot rests unchanged one
+      row every ``rest_row_period_s`` (:data:`REST_ROW_PERIOD_S`; 0 keeps every tick).
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator | None = None,
                  start_pose: Pose = (0.0, 0.0, 0.0), obstacles: Obstacles | None = None,
-                 run_index: int = 0, record: bool = True) -> None:
+                 run_index: int = 0, record: bool = True,
+                 rest_row_period_s: float = REST_ROW_PERIOD_S) -> None:
         self.profile = profile
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.executive = Executive(profile)
@@ -62,6 +71,10 @@ class SimRobot:
         self._sonar_range = INF
         self._echo: tuple[float, float] = (NAN, NAN)
         self._last_true: Pose = self.plant.pose
+        self.rest_row_period_s = rest_row_period_s
+        self._rest_state: tuple[object, ...] | None = None  # what an unchanged row repeats
+        self._rest_row_time_s = -INF  # time of the last row kept while at rest
+        self._held_row: tuple[float, ...] | None = None  # the last row left out at rest
 
     # ------------------------------------------------------------------ commands
 
@@ -87,18 +100,45 @@ class SimRobot:
         true = plant.step(pulses_left, pulses_right, ex.cmd_left_mm_s, ex.cmd_right_mm_s)
         self._last_true = start
         if self.telemetry is not None:
-            target = ex.target
-            path = ex.path_pose
-            echo = self._echo
-            self.telemetry.append((
-                ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
-                path[0], path[1], path[2],
-                target[0] if target else NAN, target[1] if target else NAN,
-                ex.cmd_left_mm_s, ex.cmd_right_mm_s,
-                plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
-                float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
-                self._sonar_early, self._sonar_range, echo[0], echo[1],
-            ))
+            self._record(true, pulses_left, pulses_right)
+
+    def _record(self, true: Pose, pulses_left: float, pulses_right: float) -> None:
+        """Append this tick's telemetry row, or hold it back while at rest and unchanged
+        (:data:`REST_ROW_PERIOD_S`)."""
+        ex, plant, telemetry = self.executive, self.plant, self.telemetry
+        assert telemetry is not None
+        target = ex.target
+        path = ex.path_pose
+        echo = self._echo
+        row = (
+            ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
+            path[0], path[1], path[2],
+            target[0] if target else NAN, target[1] if target else NAN,
+            ex.cmd_left_mm_s, ex.cmd_right_mm_s,
+            plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
+            float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
+            self._sonar_early, self._sonar_range, echo[0], echo[1],
+        )
+        if pulses_left or pulses_right:  # moving: every tick
+            state = None
+        else:
+            state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, path, target, ex.cmd_left_mm_s,
+                     ex.cmd_right_mm_s, ex.status_word, ex.active_seq, len(ex.fifo),
+                     math.isfinite(self._sonar_range))
+            if state == self._rest_state:
+                if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
+                    self._held_row = row
+                    return
+                self._rest_row_time_s = ex.time_s
+                self._held_row = None
+                telemetry.append(row)
+                return
+        if self._held_row is not None:
+            telemetry.append(self._held_row)
+            self._held_row = None
+        telemetry.append(row)
+        self._rest_state = state
+        self._rest_row_time_s = ex.time_s
 
     def _sense(self) -> None:
         """The two 5 ms sonar readings of the last period: halfway through it, and at its end."""

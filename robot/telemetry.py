@@ -1,4 +1,5 @@
-"""Per-tick telemetry in columns: numpy arrays, not a Python object per tick.
+"""Per-tick telemetry in columns: numpy arrays, not a Python object per tick. (Which ticks
+are kept is the robot's choice: ``robot.sim`` keeps one a second while a robot rests.)
 
 Rows are staged in one flat list of floats and packed into float64 blocks of
 ``BLOCK_ROWS`` rows; :meth:`Telemetry.columns` gives a dict of 1-D arrays by column name.

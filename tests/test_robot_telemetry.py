@@ -36,3 +36,48 @@ def test_columns_are_named_and_reads_do_not_alias_the_store(filled):
     copy = t.copy()
     t.append(tuple(np.zeros(WIDTH)))
     assert len(copy) == len(rows) and len(t) == len(rows) + 1
+
+
+def _drive_with_rests(rest_row_period_s: float, obstacles=None):
+    import numpy as np
+
+    from robot import commands as c
+    from robot.profile import load_profile
+    from robot.sim import SimRobot
+
+    robot = SimRobot(load_profile("paper"), np.random.default_rng(4), obstacles=obstacles,
+                     rest_row_period_s=rest_row_period_s)
+    robot.submit(c.Logon())
+    for _ in range(500):  # 5 s idle
+        robot.tick()
+    robot.submit(c.Stop(600.0, 0.0, 0.0))
+    for _ in range(250):  # under way, and still under way when held
+        robot.tick()
+    robot.submit(c.Hold())
+    for _ in range(700):  # brakes, then waits held for several seconds
+        robot.tick()
+    robot.submit(c.Start())
+    for _ in range(800):  # reaches the target, then rests again
+        robot.tick()
+    return robot
+
+
+def test_a_robot_at_rest_keeps_one_row_a_second_and_the_rest_comes_back_by_holding():
+    from robot.sonar import Obstacles
+
+    wall = Obstacles(segments=[[2000.0, -500.0, 2000.0, 500.0]])  # the sonar sees it, noisily
+    every = _drive_with_rests(0.0, wall).telemetry.columns()
+    thin = _drive_with_rests(1.0, wall).telemetry.columns()
+    n_every, n_thin = len(every["time_s"]), len(thin["time_s"])
+    assert n_every == 2250
+    assert n_thin < n_every / 3  # most of the 22.5 s is spent at rest
+    # every kept row is the tick's row, and holding each row until the next one gives back
+    # every tick (the sonar's noisy ranges at rest aside)
+    at = np.searchsorted(thin["time_s"], every["time_s"] + 1e-9, side="right") - 1
+    assert (at >= 0).all()
+    for name in COLUMNS:
+        if name in ("time_s", "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm"):
+            continue
+        assert np.array_equal(thin[name][at], every[name], equal_nan=True), name
+    gaps = np.diff(thin["time_s"])
+    assert gaps.max() == pytest.approx(1.0) and gaps.min() == pytest.approx(0.01)

@@ -48,7 +48,8 @@ def view(
 def replay(
     recording: Annotated[Path, typer.Argument(help="The recording (.rrd).")],
     csv: Annotated[Path | None, typer.Option(
-        "--csv", metavar="OUT", help="Write the table (one row per tick per robot) as CSV.")
+        "--csv", metavar="OUT",
+        help="Write the table (one row per recorded tick per robot) as CSV.")
     ] = None,
 ) -> None:
     """Read RECORDING back: a summary, or with --csv the whole table of ticks."""

@@ -1,4 +1,5 @@
-"""Reading a recording back: a table with one row per tick per robot.
+"""Reading a recording back: a table with one row per recorded tick per robot (every tick
+while a robot moves or anything changes, one a second while it rests unchanged).
 
 Uses rerun's own reader (``rerun.chunk.RrdReader``) and pyarrow; the table is a pandas
 DataFrame (pandas is imported here, lazily). Columns (``TABLE_COLUMNS``): ``robot``,
