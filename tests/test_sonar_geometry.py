@@ -223,8 +223,10 @@ coord = st.floats(-3000, 3000, allow_nan=False)
     x=coord, y=coord, h=st.floats(-7, 7), n=st.integers(1, 9),
 )
 def test_cast_beam_matches_per_ray_reference(segs, circles, x, y, h, n) -> None:
-    # A sensor standing on a wall is a degenerate case (either answer is defensible).
+    # A sensor standing on a wall or on a pillar's rim is a degenerate case (either answer is
+    # defensible; the vectorised and the plain arithmetic round it differently).
     assume(all(_point_segment_distance(x, y, *s) > 1e-3 for s in segs))
+    assume(all(abs(math.hypot(x - cx, y - cy) - r) > 1e-3 for cx, cy, r in circles))
     obs = Obstacles.from_shapes(segments=segs, circles=circles)
     got, ex, ey = cast_beam(obs, x, y, h, HALF, MAX, n)
     want = _reference(obs, x, y, h, HALF, MAX, n)
