@@ -57,7 +57,9 @@ class Motion:
 
 @dataclass(frozen=True, slots=True)
 class SonarSpec:
-    """The forward ultrasonic sensor: cone, range, noise, and the obstacle stop rule."""
+    """The forward ultrasonic sensor: cone, range, noise, and the obstacle stop rule.
+    ``n_rays``: 0 models the beam as the exact cone (the nearest point of anything inside
+    it, ``robot.sonar.cast_cone``); N >= 1 as a fan of N rays (``cast_beam``)."""
 
     max_range_mm: float
     cone_half_angle_deg: float
@@ -168,6 +170,14 @@ def _unit_interval(v: float) -> str | None:
     return None if 0 <= v < 1 else "must be in [0, 1)"
 
 
+def _half_angle_deg(v: float) -> str | None:
+    return None if 0 <= v < 90 else "must be in [0, 90)"
+
+
+_COUNT = "count"
+"""Rule of a whole number >= 0 (``int`` is the rule of one >= 1)."""
+
+
 _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
     "geometry": (Geometry, {
         "wheelbase_mm": _positive, "mm_per_pulse_left": _positive,
@@ -186,7 +196,7 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
         "k4_mm": _positive,
     }),
     "sonar": (SonarSpec, {
-        "max_range_mm": _positive, "cone_half_angle_deg": _non_negative, "n_rays": int,
+        "max_range_mm": _positive, "cone_half_angle_deg": _half_angle_deg, "n_rays": _COUNT,
         "range_noise_mm": _non_negative, "stop_margin_mm": _non_negative,
         "resume_hysteresis_mm": _non_negative,
     }),
@@ -209,9 +219,10 @@ def _field(where: str, key: str, raw: Any, rule: Any) -> Any:
         if not isinstance(raw, bool):
             raise ProfileError(f"{where}.{key}: must be true or false, got {raw!r}")
         return raw
-    if rule is int:
-        if isinstance(raw, bool) or not isinstance(raw, int) or raw < 1:
-            raise ProfileError(f"{where}.{key}: must be a whole number >= 1, got {raw!r}")
+    if rule is int or rule is _COUNT:
+        least = 1 if rule is int else 0
+        if isinstance(raw, bool) or not isinstance(raw, int) or raw < least:
+            raise ProfileError(f"{where}.{key}: must be a whole number >= {least}, got {raw!r}")
         return raw
     if isinstance(raw, bool) or not isinstance(raw, int | float) or not math.isfinite(raw):
         raise ProfileError(f"{where}.{key}: must be a finite number, got {raw!r}")

@@ -142,7 +142,7 @@ class SimRobot:
 
     def _sense(self) -> None:
         """The two 5 ms sonar readings of the last period: halfway through it, and at its end."""
-        from robot.sonar import cast_beam
+        from robot.sonar import cast_beam, cast_cone
 
         s = self.profile.sonar
         offset = self.profile.geometry.sonar_offset_mm
@@ -152,8 +152,11 @@ class SimRobot:
         for pose in (((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2), b):
             x = pose[0] + offset * math.cos(pose[2])
             y = pose[1] + offset * math.sin(pose[2])
-            rng_mm, ex, ey = cast_beam(self.obstacles, x, y, pose[2], half, s.max_range_mm,
-                                       s.n_rays)
+            if s.n_rays:
+                rng_mm, ex, ey = cast_beam(self.obstacles, x, y, pose[2], half,
+                                           s.max_range_mm, s.n_rays)
+            else:
+                rng_mm, ex, ey = cast_cone(self.obstacles, x, y, pose[2], half, s.max_range_mm)
             if math.isfinite(rng_mm) and s.range_noise_mm:
                 rng_mm = max(0.0, rng_mm + s.range_noise_mm * float(self.rng.standard_normal()))
             readings.append((rng_mm, ex, ey))

@@ -1,12 +1,13 @@
 """The forward ultrasonic range sensor of paper 2.2.2, as pure vectorised geometry.
 
 The robot fires its sonar every 5 ms and pauses when an obstacle lies in its way. Here the
-workspace is a set of line segments and circles (``Obstacles``, in mm), and ``cast_beam``
-models the beam as a cone of ``n_rays`` rays spread evenly across
-``[heading - half_angle, heading + half_angle]`` (both edges included; one ray means the
-axis only). Each ray reports the nearest point where it meets a segment or enters a circle;
-the beam's range is the nearest of those, like the first echo that returns. Hits farther than
-``max_range_mm`` are not seen.
+workspace is a set of line segments and circles (``Obstacles``, in mm). ``cast_cone`` models
+the beam as the exact cone: the nearest point of any obstacle inside the wedge
+``[heading - half_angle, heading + half_angle]``, like the first echo of the whole beam.
+``cast_beam`` models it as a fan of ``n_rays`` rays spread evenly across the same wedge
+(both edges included; one ray means the axis only): each ray reports the nearest point where
+it meets a segment or enters a circle, and the beam's range is the nearest of those; a thin
+obstacle between two rays is missed. Hits farther than ``max_range_mm`` are not seen.
 
 Nothing in range gives ``range_mm = math.inf`` and an echo point of ``(nan, nan)``: an
 explicit "no echo" that a caller cannot mistake for an object at the range limit. A sensor
@@ -31,6 +32,7 @@ import numpy as np
 __all__ = [
     "Obstacles",
     "cast_beam",
+    "cast_cone",
     "noisy_range",
     "polygon_segments",
     "rectangle_segments",
@@ -90,6 +92,9 @@ class Obstacles:
     # Derived, for speed (see cast_beam): the (3, 2N + M) matrix
     # [[ey | ay | -cx], [-ex | -ax | -cy], [a x e | 0 | |c|^2 - r^2]].
     _mat: np.ndarray = field(init=False, repr=False, compare=False)
+    _starts: np.ndarray = field(init=False, repr=False, compare=False)
+    _edges: np.ndarray = field(init=False, repr=False, compare=False)
+    _inv_len2: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         seg = _as_array(self.segments, 4, "segments")
@@ -117,6 +122,14 @@ class Obstacles:
         put(self, "segments", seg)
         put(self, "circles", cir)
         put(self, "_mat", mat)
+        # for cast_cone: start points and edge vectors (2, N), and 1 / |e|^2 (0 for a point)
+        starts = np.ascontiguousarray(seg[:, 0:2].T)
+        edges = np.ascontiguousarray((seg[:, 2:4] - seg[:, 0:2]).T)
+        len2 = (edges * edges).sum(axis=0)
+        inv_len2 = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)
+        for name, arr in (("_starts", starts), ("_edges", edges), ("_inv_len2", inv_len2)):
+            arr.setflags(write=False)
+            put(self, name, arr)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Obstacles):
@@ -265,6 +278,92 @@ def cast_beam(
         return math.inf, math.nan, math.nan
     a = heading_rad + float(off[k // n_all])
     return t_best, x + t_best * math.cos(a), y + t_best * math.sin(a)
+
+
+def cast_cone(
+    obstacles: Obstacles,
+    x_mm: float,
+    y_mm: float,
+    heading_rad: float,
+    half_angle_rad: float,
+    max_range_mm: float,
+) -> tuple[float, float, float]:
+    """The exact cone: ``(range_mm, echo_x_mm, echo_y_mm)`` of the nearest point of any
+    obstacle inside the wedge ``heading_rad +- half_angle_rad`` (0 <= half angle < 90 deg)
+    from the sensor at (x_mm, y_mm), like the first echo of a sonar's whole beam. Unlike
+    :func:`cast_beam`'s fan of rays, nothing inside the cone slips between rays: a pillar of
+    any size within the half angle is seen. Nothing within ``max_range_mm``: ``(inf, nan,
+    nan)``; a sensor inside a circle (or on a segment) reads 0, the echo at the sensor.
+
+    Each segment is clipped to the wedge (three half-planes through the sensor: right of the
+    left edge, left of the right edge, ahead of it), then its nearest point to the sensor is
+    taken; a circle whose centre lies in the wedge is nearest along the line to its centre,
+    any other is nearest where an edge of the wedge enters it. Vectorised over obstacles.
+    """
+    if not 0.0 <= half_angle_rad < math.pi / 2:
+        raise ValueError("the cone's half angle must be in [0, 90) degrees")
+    x, y = float(x_mm), float(y_mm)
+    cl, sl = math.cos(heading_rad + half_angle_rad), math.sin(heading_rad + half_angle_rad)
+    cr, sr = math.cos(heading_rad - half_angle_rad), math.sin(heading_rad - half_angle_rad)
+    ca, sa = math.cos(heading_rad), math.sin(heading_rad)
+    # inside the wedge: n . (q - p) >= 0 for the three normals (right of the left edge, left
+    # of the right edge, ahead of the sensor)
+    normals = np.array(((sl, -cl), (-sr, cr), (ca, sa)))
+    offsets = normals @ (x, y)
+    best, best_x, best_y = math.inf, math.nan, math.nan
+    seg = obstacles.segments
+    if len(seg):
+        starts, edges = obstacles._starts, obstacles._edges  # (2, N) each
+        f0 = normals @ starts
+        f0 -= offsets[:, None]
+        f1 = normals @ edges
+        # along the segment q(u) = a + u e each condition is f0 + u f1 >= 0
+        bound = np.divide(-f0, f1, out=np.zeros_like(f0), where=f1 != 0.0)
+        lo = np.where(f1 > 0.0, bound, 0.0).max(axis=0)
+        hi = np.where(f1 < 0.0, bound, 1.0).min(axis=0)
+        np.maximum(lo, 0.0, out=lo)
+        np.minimum(hi, 1.0, out=hi)
+        shut = ((f1 == 0.0) & (f0 < -1e-9)).any(axis=0) | (lo > hi + 1e-12)
+        wx, wy = starts[0] - x, starts[1] - y
+        u = -(wx * edges[0] + wy * edges[1])
+        u *= obstacles._inv_len2
+        np.clip(u, lo, np.maximum(lo, hi), out=u)
+        qx = wx + u * edges[0]
+        qy = wy + u * edges[1]
+        dist = np.hypot(qx, qy)
+        dist[shut] = np.inf
+        k = int(dist.argmin())
+        if dist[k] < best:
+            best, best_x, best_y = float(dist[k]), x + float(qx[k]), y + float(qy[k])
+    cir = obstacles.circles
+    if len(cir):
+        w = cir[:, 0:2].T - ((x,), (y,))  # (2, M) from the sensor to each centre
+        r = cir[:, 2]
+        centre = np.hypot(w[0], w[1])
+        if (centre <= r).any():
+            return 0.0, x, y
+        ahead = ((normals @ w) >= 0.0).all(axis=0)
+        # nearest along the line to the centre when the centre is in the wedge; otherwise
+        # where an edge of the wedge enters the circle: t = b - sqrt(b^2 - (|w|^2 - r^2))
+        b = np.array(((cl, sl), (cr, sr))) @ w  # (2 edges, M)
+        disc = b * b - (centre * centre - r * r)
+        disc[(disc < 0.0) | (b <= 0.0)] = np.inf  # a miss, or behind the sensor
+        t = b - np.sqrt(disc)  # -inf where disc is inf: set to inf below
+        t[np.isinf(disc)] = np.inf
+        dist = np.where(ahead, centre - r, t.min(axis=0))
+        k = int(dist.argmin())
+        if dist[k] < best:
+            best = float(dist[k])
+            if ahead[k]:
+                scale = 1.0 - r[k] / centre[k]
+                best_x, best_y = x + scale * float(w[0, k]), y + scale * float(w[1, k])
+            else:
+                edge = int(t[:, k].argmin())
+                dx, dy = ((cl, sl), (cr, sr))[edge]
+                best_x, best_y = x + best * dx, y + best * dy
+    if not best <= max_range_mm:
+        return math.inf, math.nan, math.nan
+    return best, best_x, best_y
 
 
 def noisy_range(range_mm: float, sigma_mm: float, rng: np.random.Generator) -> float:

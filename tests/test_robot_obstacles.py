@@ -111,3 +111,37 @@ def test_obstacles_in_a_frame_give_the_same_ranges_as_the_pose_in_that_frame():
         assert a[0] == pytest.approx(b[0], abs=1e-6)
         seen += math.isfinite(a[0])
     assert seen == 3
+
+
+def _closest_approach_mm(r, pillar_x_mm: float, pillar_y_mm: float, radius_mm: float) -> float:
+    """Least distance between the pillar's rim and the body's rectangle over the run."""
+    cols = r.telemetry.columns()
+    g = r.profile.geometry
+    dx, dy = pillar_x_mm - cols["true_x_mm"], pillar_y_mm - cols["true_y_mm"]
+    th = cols["true_theta_rad"]
+    along = np.abs(np.cos(th) * dx + np.sin(th) * dy) - g.body_length_mm / 2
+    across = np.abs(-np.sin(th) * dx + np.cos(th) * dy) - g.body_width_mm / 2
+    return float((np.hypot(np.maximum(along, 0.0), np.maximum(across, 0.0)) - radius_mm).min())
+
+
+@pytest.mark.parametrize("n_rays", [0, 7])
+def test_a_thin_pillar_just_off_the_axis_at_top_speed_stops_the_exact_cone_not_the_fan(n_rays):
+    import dataclasses
+
+    from robot.profile import load_profile
+    from robot.sim import SimRobot
+
+    profile = load_profile("ideal")
+    profile = dataclasses.replace(profile, sonar=dataclasses.replace(profile.sonar,
+                                                                     n_rays=n_rays))
+    pillar = (2500.0, 15.0, 10.0)  # 2 cm across, 1.5 cm off the line
+    r = SimRobot(profile, np.random.default_rng(0), obstacles=Obstacles(circles=[pillar]))
+    r.submit(c.Logon())
+    r.submit(c.Velocity(1000.0))
+    r.submit(c.Stop(3500.0, 0.0, 0.0))
+    r.run(6.0)
+    gap = _closest_approach_mm(r, *pillar)
+    if n_rays == 0:  # the whole cone: the pillar is seen from afar and the robot stops
+        assert gap > 0.0 and r.executive.obstacle
+    else:  # the fan's rays pass beside it until too late: the body reaches the pillar
+        assert gap <= 0.0
