@@ -24,24 +24,25 @@ def view(
 ) -> None:
     """Open RECORDING in the Rerun viewer (native, web, or a headless screenshot)."""
     from workbench.recording import view as v
-    from workbench.recording.replay import open_recording
     from workbench.recording.signals import terminate_as_interrupt
 
     if web and screenshot is not None:
         from workbench.errors import UsageError
 
         raise UsageError("--web and --screenshot: choose one")
-    note = open_recording(recording).note
-    if note:
-        typer.echo(f"workbench: warning: {note}", err=True)
     with terminate_as_interrupt():
         if screenshot is not None:
-            v.screenshot(recording, screenshot, window_size=window_size)
+            v.screenshot(recording, screenshot, window_size=window_size, warn=_warn)
             typer.echo(f"wrote {screenshot}")
         elif web:
-            v.serve_web(recording, lambda url: typer.echo(f"web viewer: {url}  (Ctrl-C stops)"))
+            v.serve_web(recording, lambda url: typer.echo(f"web viewer: {url}  (Ctrl-C stops)"),
+                        warn=_warn)
         else:
-            v.open_viewer(recording)
+            v.open_viewer(recording, warn=_warn)
+
+
+def _warn(message: str) -> None:
+    typer.echo(f"workbench: warning: {message}", err=True)
 
 
 @app.command()
@@ -57,7 +58,7 @@ def replay(
 
     opened = open_recording(recording)
     if opened.note:
-        typer.echo(f"workbench: warning: {opened.note}", err=True)
+        _warn(opened.note)
     if csv is None:
         typer.echo(summary(opened))
         return

@@ -19,6 +19,9 @@ from pathlib import Path
 
 from workbench.errors import RecordingError
 
+Warn = Callable[[str], None]
+"""Told what was read of a recording that was not whole (``Recording.note``)."""
+
 SCREENSHOT_TIMEOUT_S = 90.0
 VULKAN_HINT = ("the headless viewer needs a Vulkan driver; on Debian: "
                "apt-get install mesa-vulkan-drivers")
@@ -45,13 +48,17 @@ def viewer_env() -> dict[str, str]:
 
 
 @contextlib.contextmanager
-def readable_file(path: Path) -> Iterator[Path]:
+def readable_file(path: Path, warn: Warn | None = None) -> Iterator[Path]:
     """``path`` once it is known to be a readable recording (:class:`RecordingError` if not);
     for one that ends in the middle of a message (a killed run), a temporary copy of its whole
-    messages: on the truncated file itself the viewer would wait for the rest forever."""
+    messages: on the truncated file itself the viewer would wait for the rest forever.
+    ``warn`` gets the recording's note when it was not whole."""
     from workbench.recording.replay import open_recording
 
-    whole = open_recording(path).whole_bytes
+    recording = open_recording(path)
+    if recording.note and warn is not None:
+        warn(recording.note)
+    whole = recording.whole_bytes
     if whole is None:
         yield path
         return
@@ -74,9 +81,9 @@ def _stop(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
         proc.wait(timeout=grace_s)
 
 
-def open_viewer(path: Path) -> None:
+def open_viewer(path: Path, warn: Warn | None = None) -> None:
     """Open the native viewer on ``path`` and wait until it is closed."""
-    with readable_file(path) as readable:
+    with readable_file(path, warn) as readable:
         proc = subprocess.Popen([rerun_binary(), str(readable), "--bind", "127.0.0.1"],
                                 env=viewer_env())
         try:
@@ -140,10 +147,10 @@ def web_url(web_port: int, grpc_port: int) -> str:
 
 
 def serve_web(path: Path, announce: Callable[[str], None], *, web_port: int = 0,
-              grpc_port: int = 0, timeout_s: float = 30.0) -> None:
+              grpc_port: int = 0, timeout_s: float = 30.0, warn: Warn | None = None) -> None:
     """Serve ``path`` to the web viewer on 127.0.0.1, announce its address, and wait until
     interrupted (Ctrl-C, SIGTERM as KeyboardInterrupt), then stop the server."""
-    with readable_file(path) as readable:
+    with readable_file(path, warn) as readable:
         _serve_web(readable, announce, web_port or free_port(), grpc_port or free_port(),
                    timeout_s)
 
@@ -167,14 +174,14 @@ def _serve_web(path: Path, announce: Callable[[str], None], web_port: int, grpc_
 
 
 def screenshot(path: Path, png: Path, *, window_size: str = "1280x800",
-               timeout_s: float = SCREENSHOT_TIMEOUT_S) -> None:
+               timeout_s: float = SCREENSHOT_TIMEOUT_S, warn: Warn | None = None) -> None:
     """Render ``path`` headless (its stored blueprint, end state) into ``png``.
 
     The headless viewer is started on a free port of 127.0.0.1 and asked, once it reports
     that everything has loaded, to save a screenshot (rerun's experimental ViewerClient):
     ``--screenshot-to`` alone shoots right after opening and, on a busy machine, can catch
     views still loading. Without that client it falls back to ``--screenshot-to``."""
-    with readable_file(path) as readable:
+    with readable_file(path, warn) as readable:
         png = png.resolve()
         if not png.parent.is_dir():
             raise RecordingError(f"{png}: cannot write the screenshot: no directory "
