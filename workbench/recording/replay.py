@@ -91,11 +91,13 @@ def _read_unfinished(path: Path, exc: Exception) -> tuple[Any, str, int | None]:
     (:mod:`workbench.recording.salvage`). (store, note, length of the whole messages when
     the file ends mid-message); :class:`RecordingError` with rerun's reason when neither
     reads."""
-    import tempfile
-
     import rerun.chunk as rc
 
-    from workbench.recording.salvage import STREAM_HEADER_BYTES, whole_messages_length
+    from workbench.recording.salvage import (
+        STREAM_HEADER_BYTES,
+        whole_messages_copy,
+        whole_messages_length,
+    )
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # rerun warns of the missing footer; we say it below
@@ -108,9 +110,7 @@ def _read_unfinished(path: Path, exc: Exception) -> tuple[Any, str, int | None]:
         data = path.read_bytes()
         whole = whole_messages_length(data)
         if STREAM_HEADER_BYTES < whole < len(data):
-            with tempfile.TemporaryDirectory() as tmp:
-                part = Path(tmp) / path.name
-                part.write_bytes(data[:whole])
+            with whole_messages_copy(path, whole) as part:
                 try:
                     store = rc.RrdReader(str(part)).stream().collect()
                 except Exception:

@@ -10,7 +10,11 @@ u64) and their payload. Only files rerun's own reader refuses go through here.
 
 from __future__ import annotations
 
+import contextlib
 import struct
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
 
 STREAM_MAGIC = b"RRF2"
 STREAM_HEADER_BYTES = 12
@@ -37,3 +41,14 @@ def whole_messages_length(data: bytes) -> int:
         if end > size:
             return whole
         offset = whole = end
+
+
+@contextlib.contextmanager
+def whole_messages_copy(path: Path, length: int) -> Iterator[Path]:
+    """A temporary copy (same file name) of the first ``length`` bytes of ``path``: its whole
+    messages, which readers and the viewer can finish reading. Removed on exit."""
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / path.name
+        with path.open("rb") as f:
+            copy.write_bytes(f.read(length))
+        yield copy

@@ -12,7 +12,6 @@ import importlib.util
 import os
 import socket
 import subprocess
-import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -54,6 +53,7 @@ def readable_file(path: Path, warn: Warn | None = None) -> Iterator[Path]:
     messages: on the truncated file itself the viewer would wait for the rest forever.
     ``warn`` gets the recording's note when it was not whole."""
     from workbench.recording.replay import open_recording
+    from workbench.recording.salvage import whole_messages_copy
 
     recording = open_recording(path)
     if recording.note and warn is not None:
@@ -62,10 +62,7 @@ def readable_file(path: Path, warn: Warn | None = None) -> Iterator[Path]:
     if whole is None:
         yield path
         return
-    with tempfile.TemporaryDirectory() as tmp:
-        copy = Path(tmp) / path.name
-        with path.open("rb") as f:
-            copy.write_bytes(f.read(whole))
+    with whole_messages_copy(path, whole) as copy:
         yield copy
 
 
