@@ -76,11 +76,13 @@ def _cli(*args: str):
     return CliRunner().invoke(app, ["trial", *args])
 
 
-def test_the_cli_engines_print_the_same_statistics(tmp_path):
-    args = ("straight", "--n", "5", "--json", "--no-ablation", "--out", str(tmp_path))
-    scalar, batch = _cli(*args, "--engine", "scalar"), _cli(*args, "--engine", "batch")
-    assert scalar.exit_code == 0 and batch.exit_code == 0, scalar.output + batch.output
-    assert json.loads(scalar.stdout) == json.loads(batch.stdout)
+def test_the_cli_on_the_batch_engine_prints_the_scalar_robots_statistics(tmp_path):
+    batch = _cli("straight", "--n", "5", "--json", "--no-ablation", "--engine", "batch",
+                 "--out", str(tmp_path))
+    assert batch.exit_code == 0, batch.output
+    scalar = run_trial_set(PAPER, ("straight",), 5, 0, ablation=False, workers=1,
+                           engine="scalar")
+    assert json.loads(batch.stdout) == json.loads(json.dumps(rounded(scalar.summary, 4)))
 
 
 def test_the_cli_says_in_one_line_what_the_batch_engine_cannot_run(tmp_path):
