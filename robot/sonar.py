@@ -29,6 +29,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from robot.frames import compose
+
 __all__ = [
     "Obstacles",
     "cast_beam",
@@ -85,10 +87,19 @@ class Obstacles:
     ``cx cy r`` with r >= 0. Polygons and rectangles are given as their edge segments (see
     ``from_shapes``). The arrays are read-only; the matrices ``cast_beam`` needs are computed
     once, here.
+
+    ``segment_names`` and ``circle_names`` name each row for people (``item 3 (circle)``);
+    where they are not given, ``segment 1``, ``circle 1``, ... by row. ``layout_pose`` is
+    the pose (mm, rad) of the frame these coordinates are in, in the layout's own frame
+    (not the origin once :meth:`in_frame` moved them), so that a point can be told in the
+    layout's coordinates.
     """
 
     segments: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     circles: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    segment_names: tuple[str, ...] = ()
+    circle_names: tuple[str, ...] = ()
+    layout_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
     # Derived, for speed (see cast_beam): the (3, 2N + M) matrix
     # [[ey | ay | -cx], [-ex | -ax | -cy], [a x e | 0 | |c|^2 - r^2]].
     _mat: np.ndarray = field(init=False, repr=False, compare=False)
@@ -121,6 +132,13 @@ class Obstacles:
         put = object.__setattr__
         put(self, "segments", seg)
         put(self, "circles", cir)
+        for name, names, rows in (("segment_names", self.segment_names, len(seg)),
+                                  ("circle_names", self.circle_names, len(cir))):
+            if names and len(names) != rows:
+                raise ValueError(f"{name} must name every row: {len(names)} names for "
+                                 f"{rows} rows")
+            put(self, name, tuple(names))
+        put(self, "layout_pose", tuple(float(v) for v in self.layout_pose))
         put(self, "_mat", mat)
         # for cast_cone: start points and edge vectors (2, N), and 1 / |e|^2 (0 for a point)
         starts = np.ascontiguousarray(seg[:, 0:2].T)
@@ -164,6 +182,11 @@ class Obstacles:
         cir = np.asarray(list(circles), dtype=np.float64).reshape(-1, 3)
         return cls(segments=np.vstack(parts), circles=cir)
 
+    def name_of(self, kind: str, index: int) -> str:
+        """What row ``index`` of ``kind`` ("segment" or "circle") is called."""
+        names = self.segment_names if kind == "segment" else self.circle_names
+        return names[index] if names else f"{kind} {index + 1}"
+
     @property
     def is_empty(self) -> bool:
         """True when there is nothing to see."""
@@ -182,7 +205,10 @@ class Obstacles:
         segments = np.hstack((points(seg[:, 0:2]), points(seg[:, 2:4]))) if len(seg) else seg
         cir = self.circles
         circles = np.column_stack((points(cir[:, 0:2]), cir[:, 2])) if len(cir) else cir
-        return Obstacles(segments=segments, circles=circles)
+        at = compose(self.layout_pose, (x_mm, y_mm, theta_rad))
+        return Obstacles(segments=segments, circles=circles,
+                         segment_names=self.segment_names, circle_names=self.circle_names,
+                         layout_pose=at)
 
 
 @lru_cache(maxsize=64)

@@ -25,6 +25,7 @@ from workbench.layout import (
     parse_layout,
     save,
 )
+from workbench.layout.model import check_item
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples" / "layouts"
 
@@ -197,7 +198,10 @@ def layouts(draw: st.DrawFn) -> Layout:
             if it.name in names:
                 continue
             names.add(it.name)
-        out.append(type(it)(i, *list(vars(it).values())[1:]))
+        item = type(it)(i, *list(vars(it).values())[1:])
+        if check_item(item):  # a zero-length wall, say: not a layout
+            continue
+        out.append(item)
     return Layout(name=draw(st.text(st.characters(min_codepoint=32, exclude_categories=("Cs",)),
                                     max_size=20)), items=tuple(out))
 

@@ -158,6 +158,7 @@ def check_item(item: Item) -> list[ItemProblem]:
     kind_check = _KIND_CHECKS.get(type(item))
     if kind_check is not None:
         out.extend(kind_check(item))
+    out += _zero_length_edges(item)
     return out
 
 
@@ -216,6 +217,27 @@ _KIND_CHECKS: dict[type, Callable[[Any], list[ItemProblem]]] = {
     Circle: _check_circle, Label: _check_label, NamedPose: _check_pose,
 }
 """The checks of each kind's own values, beyond the id and plain coordinates."""
+
+
+def _zero_length_edges(item: Item) -> list[ItemProblem]:
+    """A wall of zero length (a segment whose ends coincide, a polyline or polygon point
+    that repeats the one before it): a layout mistake, refused so that every wall the sonar
+    and the body meet has a direction."""
+    if isinstance(item, Segment):
+        if (item.x0_cm, item.y0_cm) == (item.x1_cm, item.y1_cm):
+            return [("x1_cm", f"a segment's ends must differ, both are at ({item.x0_cm:g}, "
+                              f"{item.y0_cm:g})")]
+        return []
+    if not isinstance(item, Polyline | Polygon) or len(item.points_cm) > MAX_POINTS:
+        return []
+    pts = item.points_cm
+    out: list[ItemProblem] = [
+        (("points_cm", i), f"repeats the point before it, ({p[0]:g}, {p[1]:g})")
+        for i, p in enumerate(pts) if i and tuple(p) == tuple(pts[i - 1])]
+    if isinstance(item, Polygon) and len(pts) > 2 and tuple(pts[-1]) == tuple(pts[0]):
+        out.append((("points_cm", len(pts) - 1), "repeats the first point (a polygon "
+                    "closes by itself: leave the last point out)"))
+    return out
 
 
 def wall_count(item: Item) -> int:
@@ -334,23 +356,38 @@ class Layout:
         return min(xs), min(ys), max(xs), max(ys)
 
     def to_obstacles(self) -> Obstacles:
-        """What the sonar sees, in mm: segments, polylines, polygons and rectangles as
-        segments, circles as circles. Labels and poses are not obstacles."""
+        """What the sonar sees and the body collides with, in mm: segments, polylines,
+        polygons and rectangles as segments, circles as circles, each row named for its
+        item (``item 3 (circle)``). Labels and poses are not obstacles."""
         import numpy as np
 
         segs: list[np.ndarray] = [np.zeros((0, 4))]
+        seg_names: list[str] = []
         circles: list[tuple[float, float, float]] = []
+        circle_names: list[str] = []
         for it in self.items:
-            if isinstance(it, Segment):
-                segs.append(np.array([[it.x0_cm, it.y0_cm, it.x1_cm, it.y1_cm]]))
-            elif isinstance(it, Polyline):
-                segs.append(polygon_segments(it.points_cm, closed=False))
-            elif isinstance(it, Polygon):
-                segs.append(polygon_segments(it.points_cm, closed=True))
-            elif isinstance(it, Rect):
-                segs.append(rectangle_segments(it.x_cm, it.y_cm, it.width_cm, it.height_cm))
-            elif isinstance(it, Circle):
+            if isinstance(it, Circle):
                 circles.append((it.x_cm, it.y_cm, it.radius_cm))
+                circle_names.append(obstacle_name(it))
+                continue
+            if isinstance(it, Segment):
+                rows = np.array([[it.x0_cm, it.y0_cm, it.x1_cm, it.y1_cm]])
+            elif isinstance(it, Polyline):
+                rows = polygon_segments(it.points_cm, closed=False)
+            elif isinstance(it, Polygon):
+                rows = polygon_segments(it.points_cm, closed=True)
+            elif isinstance(it, Rect):
+                rows = rectangle_segments(it.x_cm, it.y_cm, it.width_cm, it.height_cm)
+            else:
+                continue
+            segs.append(rows)
+            seg_names += [obstacle_name(it)] * len(rows)
         seg_mm = cm_to_mm(np.vstack(segs))
         cir_mm = cm_to_mm(np.array(circles, dtype=np.float64).reshape(-1, 3))
-        return Obstacles(segments=seg_mm, circles=cir_mm)
+        return Obstacles(segments=seg_mm, circles=cir_mm, segment_names=tuple(seg_names),
+                         circle_names=tuple(circle_names))
+
+
+def obstacle_name(item: Item) -> str:
+    """How messages name an obstacle: ``item 3 (circle)``."""
+    return f"item {item.id} ({item.kind})"
