@@ -196,6 +196,17 @@ class Executive:
         if self._moving():
             self.motion = _Brake()
 
+    def bumped(self, message: str) -> None:
+        """The bumper is pressed (the body touched something, ``robot.contact``): ERROR with
+        ``message`` and the wheels stop at once (a stepper stalled against an obstacle does
+        not ramp); the motion under way is given up, the FIFO is kept, as for :meth:`fail`."""
+        self.error_message = message
+        self.motion = None
+        self.speed_mm_s = 0.0
+        self.cmd_left_mm_s = self.cmd_right_mm_s = 0.0
+        self._manual_left_s = 0.0
+        self.target = None
+
     def clear_error(self) -> None:
         """Leave ERROR (the master acknowledged it)."""
         self.error_message = None
@@ -353,16 +364,21 @@ class Executive:
 
     # ------------------------------------------------------------------ the tick
 
-    def tick(self, range_mm: float = math.inf) -> tuple[float, float]:
+    def tick(self, range_mm: float = math.inf, bumper: str | None = None
+             ) -> tuple[float, float]:
         """Run one control period with the latest sonar range (mm from the sensor; inf when
-        nothing echoes). Returns the pulses (left, right) to step this period: whole numbers
-        (as floats) unless the profile switches quantization off.
+        nothing echoes) and the bumper (None when free; when pressed, what it touched, the
+        message of the ERROR it raises: :meth:`bumped`). Returns the pulses (left, right) to
+        step this period: whole numbers (as floats) unless the profile switches
+        quantization off.
 
         The small functions of ``robot.ramp``, ``robot.kinematics``, ``robot.frames`` and
         ``robot.controller`` are written out here (each block names the one it is): the same
         operations in the same order, without a call and a tuple per step."""
         period = self._period_s
         self.time_s += period
+        if bumper is not None:
+            self.bumped(bumper)
         if self.motion is None:
             self._start_next()
         motion = self.motion

@@ -5,6 +5,7 @@ error). Initial placement error is applied where the robot is put down (``robot.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,6 +13,9 @@ from robot.frames import Pose
 from robot.profile import RobotProfile
 from robot.wear import WEAR_LIMIT as WEAR_LIMIT  # the wear model lives in robot.wear
 from robot.wear import worn_fraction
+
+if TYPE_CHECKING:
+    from robot.contact import Contact, ContactModel
 
 _NORMAL_BLOCK = 4096
 _sin, _cos = math.sin, math.cos
@@ -26,6 +30,10 @@ class Plant:
     sigma never shifts the draws after it), then the slip noise; with no slip noise the plant
     draws nothing more, and a body at rest draws nothing either, so how long a robot idles
     never shifts its random stream.
+
+    ``contact_model`` (``robot.contact.ContactModel``, set by ``robot.sim.SimRobot`` for a
+    robot in a layout) stops the body where it first touches an obstacle; ``contact`` is
+    that touch in the last period (None when the body moved freely): the bumper's switch.
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
@@ -53,6 +61,8 @@ class Plant:
         self.speed_right_mm_s = 0.0
         self._last_cmd_left = 0.0
         self._last_cmd_right = 0.0
+        self.contact_model: ContactModel | None = None
+        self.contact: Contact | None = None
 
     def _half_normal(self) -> float:
         if self._next_normal >= len(self._normals):
@@ -87,21 +97,27 @@ class Plant:
             travel_left *= 1.0 - min(slip_left, 1.0)
             travel_right *= 1.0 - min(slip_right, 1.0)
         self._last_cmd_left, self._last_cmd_right = cmd_left_mm_s, cmd_right_mm_s
-        self.speed_left_mm_s = travel_left / period
-        self.speed_right_mm_s = travel_right / period
         # robot.kinematics.arc_step, with the heading's sine and cosine kept from the step
         # before (the same numbers as computing them again)
-        x, y, theta = self.pose
-        if theta != self._trig_theta:  # the pose was set from outside
+        start = self.pose
+        x, y, theta = start
+        if theta != self._trig_theta:  # the pose was set from outside (or a contact)
             self._trig_theta, self._sin, self._cos = theta, _sin(theta), _cos(theta)
         d_theta = (travel_right - travel_left) / self.wheelbase_mm
         ds = 0.5 * (travel_left + travel_right)
         if abs(d_theta) < 1e-9:
-            self.pose = (x + ds * self._cos, y + ds * self._sin, theta)
-            return self.pose
-        radius = ds / d_theta
-        theta = theta + d_theta
-        sin1, cos1 = _sin(theta), _cos(theta)
-        self.pose = (x + radius * (sin1 - self._sin), y - radius * (cos1 - self._cos), theta)
-        self._trig_theta, self._sin, self._cos = theta, sin1, cos1
-        return self.pose
+            end: Pose = (x + ds * self._cos, y + ds * self._sin, theta)
+        else:
+            radius = ds / d_theta
+            theta = theta + d_theta
+            sin1, cos1 = _sin(theta), _cos(theta)
+            end = (x + radius * (sin1 - self._sin), y - radius * (cos1 - self._cos), theta)
+            self._trig_theta, self._sin, self._cos = theta, sin1, cos1
+        if self.contact_model is not None:
+            end, moved, self.contact = self.contact_model.move(start, ds, d_theta, end)
+            travel_left *= moved
+            travel_right *= moved
+        self.speed_left_mm_s = travel_left / period
+        self.speed_right_mm_s = travel_right / period
+        self.pose = end
+        return end

@@ -59,10 +59,28 @@ class Motion:
 
 
 @dataclass(frozen=True, slots=True)
+class SonarMount:
+    """One sonar of a ring: where it sits on the body (``x_mm`` ahead of the wheel axle's
+    centre, ``y_mm`` to its left), where it looks (``heading_deg``, counter-clockwise from
+    the robot's heading) and its cone's half angle."""
+
+    x_mm: float
+    y_mm: float
+    heading_deg: float
+    cone_half_angle_deg: float
+
+
+@dataclass(frozen=True, slots=True)
 class SonarSpec:
-    """The forward ultrasonic sensor: cone, range, noise, and the obstacle stop rule.
-    ``n_rays``: 0 models the beam as the exact cone (the nearest point of anything inside
-    it, ``robot.sonar.cast_cone``); N >= 1 as a fan of N rays (``cast_beam``)."""
+    """The ultrasonic sensors: cone, range, noise, and the obstacle stop rule.
+    ``n_rays``: 0 models each beam as the exact cone (the nearest point of anything inside
+    it, ``robot.sonar.cast_cone``); N >= 1 as a fan of N rays (``cast_beam``).
+
+    ``ring``: the sonars of a profile that has several (``[[sonar.ring]]``); empty for the
+    paper's single forward sonar, which sits ``geometry.sonar_offset_mm`` ahead of the axle
+    and has the cone ``cone_half_angle_deg`` (:attr:`RobotProfile.sonars` gives either as a
+    list). With a ring, ``cone_half_angle_deg`` and ``sonar_offset_mm`` are its first
+    sonar's (they are not written in such a file)."""
 
     max_range_mm: float
     cone_half_angle_deg: float
@@ -70,6 +88,7 @@ class SonarSpec:
     range_noise_mm: float
     stop_margin_mm: float
     resume_hysteresis_mm: float
+    ring: tuple[SonarMount, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -175,6 +194,26 @@ class RobotProfile:
     def with_errors(self, errors: ErrorModel) -> RobotProfile:
         """The same robot with another error model."""
         return dataclasses.replace(self, errors=errors)
+
+    @property
+    def sonars(self) -> tuple[SonarMount, ...]:
+        """Every sonar: the ring, or the single forward one (``sonar_offset_mm`` ahead of the
+        axle, looking along the heading, cone ``cone_half_angle_deg``)."""
+        s = self.sonar
+        if s.ring:
+            return s.ring
+        return (SonarMount(self.geometry.sonar_offset_mm, 0.0, 0.0, s.cone_half_angle_deg),)
+
+    def with_ring(self, ring: tuple[SonarMount, ...]) -> RobotProfile:
+        """The same robot with these sonars (the first one's place and cone also in
+        ``sonar_offset_mm`` and ``cone_half_angle_deg``)."""
+        if not ring:
+            raise ProfileError("a ring needs at least one sonar")
+        first = ring[0]
+        return dataclasses.replace(
+            self, sonar=dataclasses.replace(self.sonar, ring=tuple(ring),
+                                            cone_half_angle_deg=first.cone_half_angle_deg),
+            geometry=dataclasses.replace(self.geometry, sonar_offset_mm=first.x_mm))
 
 
 def _positive(v: float) -> str | None:
@@ -288,6 +327,60 @@ def _fit_record(table: Any) -> FitRecord | None:
     return FitRecord(table["target"], tuple(seeds), runs, table["method"])
 
 
+_RING_KEYS = {"x_mm": _any, "y_mm": _any, "heading_deg": _any,
+              "cone_half_angle_deg": _half_angle_deg}
+_RING_REPLACES = (("geometry", "sonar_offset_mm"), ("sonar", "cone_half_angle_deg"))
+"""Keys of the single forward sonar that a profile with a ring must leave out."""
+MAX_RING = 32
+
+
+def _ring(raw: Any) -> tuple[SonarMount, ...]:
+    """The optional ``[[sonar.ring]]`` array of tables, checked."""
+    if raw is None:
+        return ()
+    if not isinstance(raw, list) or not raw or not all(isinstance(m, dict) for m in raw):
+        raise ProfileError("sonar.ring: must be an array of tables [[sonar.ring]], one per "
+                           "sonar")
+    if len(raw) > MAX_RING:
+        raise ProfileError(f"sonar.ring: at most {MAX_RING} sonars, got {len(raw)}")
+    mounts = []
+    for i, table in enumerate(raw):
+        where = f"sonar.ring[{i}]"
+        extra = set(table) - set(_RING_KEYS)
+        if extra:
+            raise ProfileError(f"{where}.{sorted(extra)[0]}: unknown key")
+        values = {}
+        for key, rule in _RING_KEYS.items():
+            if key not in table:
+                raise ProfileError(f"{where}.{key}: missing")
+            values[key] = _field(where, key, table[key], rule)
+        mounts.append(SonarMount(**values))
+    return tuple(mounts)
+
+
+def _section(section: str, table: Any, rules: dict[str, Any], derived: set[str]
+             ) -> dict[str, Any]:
+    """One section's values, checked; keys in ``derived`` must be absent (a ring gives
+    them)."""
+    if not isinstance(table, dict):
+        raise ProfileError(f"{section}: missing table [{section}]")
+    extra = set(table) - set(rules) - ({"ring"} if section == "sonar" else set())
+    if extra:
+        raise ProfileError(f"{section}.{sorted(extra)[0]}: unknown key")
+    values = {}
+    for key, rule in rules.items():
+        if key in derived:
+            if key in table:
+                raise ProfileError(f"{section}.{key}: a profile with [[sonar.ring]] gives each "
+                                   "sonar's place and cone there; leave this key out")
+            values[key] = 0.0
+        elif key not in table:
+            raise ProfileError(f"{section}.{key}: missing")
+        else:
+            values[key] = _field(section, key, table[key], rule)
+    return values
+
+
 def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
     unknown = set(data) - set(_SECTIONS) - {"name", "description", "fit"}
     if unknown:
@@ -295,25 +388,18 @@ def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
     name = data.get("name")
     if not isinstance(name, str) or not name:
         raise ProfileError("name: must be a non-empty string")
+    sonar_table = data.get("sonar")
+    ring = _ring(sonar_table.get("ring") if isinstance(sonar_table, dict) else None)
     parts: dict[str, Any] = {}
     for section, (cls, rules) in _SECTIONS.items():
-        table = data.get(section)
-        if not isinstance(table, dict):
-            raise ProfileError(f"{section}: missing table [{section}]")
-        extra = set(table) - set(rules)
-        if extra:
-            raise ProfileError(f"{section}.{sorted(extra)[0]}: unknown key")
-        values = {}
-        for key, rule in rules.items():
-            if key not in table:
-                raise ProfileError(f"{section}.{key}: missing")
-            values[key] = _field(section, key, table[key], rule)
-        parts[section] = cls(**values)
+        derived = {key for sec, key in _RING_REPLACES if sec == section} if ring else set()
+        parts[section] = cls(**_section(section, data.get(section), rules, derived))
     motion: Motion = parts["motion"]
     if not motion.speed_min_mm_s <= motion.speed_default_mm_s <= motion.speed_max_mm_s:
         raise ProfileError("motion.speed_default_mm_s: must lie between speed_min and speed_max")
-    return RobotProfile(name=name, description=str(data.get("description", "")), **parts,
-                        fit=_fit_record(data.get("fit")))
+    profile = RobotProfile(name=name, description=str(data.get("description", "")), **parts,
+                           fit=_fit_record(data.get("fit")))
+    return profile.with_ring(ring) if ring else profile
 
 
 def load_profile(name_or_path: str | Path) -> RobotProfile:

@@ -4,6 +4,7 @@ telemetry. The emulator behind a serial port runs exactly this, one tick per pol
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
@@ -14,10 +15,13 @@ from robot.executive import Executive
 from robot.frames import Pose
 from robot.plant import Plant
 from robot.profile import RobotProfile
+from robot.sonar import cast_beam, cast_cone
+from robot.sonar_ring import cast_cones, heeded
 from robot.status import PoseReport
 from robot.telemetry import Telemetry
 
 if TYPE_CHECKING:
+    from robot.contact import Contact
     from robot.sonar import Obstacles
 
 NAN = math.nan
@@ -42,6 +46,13 @@ def placed_pose(profile: RobotProfile, rng: np.random.Generator, pose: Pose) -> 
             pose[2] + math.radians(e.placement_sigma_deg) * dt)
 
 
+def _heeded_mounts(profile: RobotProfile) -> list[tuple[float, float, float, float]]:
+    """(x_mm, y_mm, heading_rad, cone half angle rad) of each sonar the stop rule heeds."""
+    mounts = profile.sonars
+    return [(m.x_mm, m.y_mm, math.radians(m.heading_deg), math.radians(m.cone_half_angle_deg))
+            for m in (mounts[i] for i in heeded(mounts))]
+
+
 class SimRobot:
     """One simulated robot.
 
@@ -50,7 +61,10 @@ class SimRobot:
     - ``start_pose``: where the robot is put down, (x_mm, y_mm, theta_rad) in the reference
       frame; the robot believes it stands exactly there, the body stands off by the placement
       error.
-    - ``obstacles``: what the sonar sees (``robot.sonar.Obstacles``), or None for open floor.
+    - ``obstacles``: the workspace (``robot.sonar.Obstacles``, reference frame), or None for
+      open floor: what the sonar sees and what the body collides with (``robot.contact``:
+      the plant stops the body at the touch, the bumper puts the robot in ERROR; the
+      contacts are ``contacts`` and the telemetry's).
     - ``run_index``: runs this robot drove before (wheel wear).
     - ``record``: keep telemetry, one row per tick, and while the robot rests unchanged one
       row every ``rest_row_period_s`` (:data:`REST_ROW_PERIOD_S`; 0 keeps every tick).
@@ -67,11 +81,19 @@ class SimRobot:
         ex.x_mm, ex.y_mm, ex.theta_rad = start_pose
         self.plant = Plant(profile, self.rng, placed_pose(profile, self.rng, start_pose),
                            run_index)
-        self.obstacles = obstacles
         self.telemetry = Telemetry() if record else None
+        self.first_contact: Contact | None = None
+        """The first contact of the body with an obstacle (None: it never touched one)."""
+        self.last_contact: Contact | None = None
+        """The newest contact of the body with an obstacle."""
+        self.contact_count = 0
+        self._obstacles: Obstacles | None = None
+        self.obstacles = obstacles
         self._sonar_early = INF
         self._sonar_range = INF
         self._echo: tuple[float, float] = (NAN, NAN)
+        self._sensor: tuple[float, float] = (NAN, NAN)  # the sonar that saw the echo
+        self._mounts = _heeded_mounts(profile)
         self._last_true: Pose = self.plant.pose
         self.rest_row_period_s = rest_row_period_s
         self._rest_state: tuple[object, ...] | None = None  # what an unchanged row repeats
@@ -83,6 +105,25 @@ class SimRobot:
     def submit(self, command: Command) -> PoseReport | None:
         """Give the robot a command (see :meth:`robot.executive.Executive.submit`)."""
         return self.executive.submit(command)
+
+    # ------------------------------------------------------------------ the workspace
+
+    @property
+    def obstacles(self) -> Obstacles | None:
+        """The workspace the sonar sees and the body collides with (None: open floor)."""
+        return self._obstacles
+
+    @obstacles.setter
+    def obstacles(self, obstacles: Obstacles | None) -> None:
+        self._obstacles = obstacles
+        if obstacles is None or obstacles.is_empty:
+            self.plant.contact_model = None
+            return
+        from robot.contact import ContactModel
+
+        g = self.profile.geometry
+        self.plant.contact_model = ContactModel(obstacles, 0.5 * g.body_length_mm,
+                                                0.5 * g.body_width_mm)
 
     # ------------------------------------------------------------------ time
 
@@ -98,11 +139,27 @@ class SimRobot:
         if self.obstacles is not None:
             self._sense()
         start = plant.pose
-        pulses_left, pulses_right = ex.tick(self._sonar_range)
+        touched = plant.contact
+        pulses_left, pulses_right = ex.tick(
+            self._sonar_range, None if touched is None else touched.message)
         true = plant.step(pulses_left, pulses_right, ex.cmd_left_mm_s, ex.cmd_right_mm_s)
         self._last_true = start
+        if plant.contact is not None and touched is None:  # a new touch: the bumper closes
+            self._note_contact(plant.contact)
         if self.telemetry is not None:
             self._record(true, pulses_left, pulses_right)
+
+    def _note_contact(self, contact: Contact) -> None:
+        period = self.profile.timing.control_period_s
+        dated = dataclasses.replace(
+            contact, time_s=self.executive.time_s - period + contact.fraction * period)
+        self.plant.contact = dated
+        self.last_contact = dated
+        if self.first_contact is None:
+            self.first_contact = dated
+        self.contact_count += 1
+        if self.telemetry is not None:
+            self.telemetry.note_contact(dated)
 
     def _record(self, true: Pose, pulses_left: float, pulses_right: float) -> None:
         """Append this tick's telemetry row, or hold it back while at rest and unchanged
@@ -120,6 +177,7 @@ class SimRobot:
             plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
             float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
             self._sonar_early, self._sonar_range, echo[0], echo[1],
+            self._sensor[0], self._sensor[1],
         )
         if pulses_left or pulses_right:  # moving: every tick
             state = None
@@ -143,30 +201,46 @@ class SimRobot:
         self._rest_row_time_s = ex.time_s
 
     def _sense(self) -> None:
-        """The two 5 ms sonar readings of the last period: halfway through it, and at its end."""
-        from robot.sonar import cast_beam, cast_cone
-
+        """The two 5 ms readings of the last period, halfway through it and at its end, of
+        every sonar the stop rule heeds (``robot.sonar_ring.heeded``: those that look where
+        the robot is going); each instant's reading is the nearest echo of those sonars.
+        One sonar is read with ``cast_cone`` (or ``cast_beam``) per reading, a ring with one
+        ``cast_cones`` call for all its readings of the period."""
         obstacles = self.obstacles
         assert obstacles is not None  # tick senses only with obstacles
         s = self.profile.sonar
-        offset = self.profile.geometry.sonar_offset_mm
-        half = math.radians(s.cone_half_angle_deg)
-        readings = []
         a, b = self._last_true, self.plant.pose
-        for pose in (((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2), b):
-            x = pose[0] + offset * math.cos(pose[2])
-            y = pose[1] + offset * math.sin(pose[2])
-            if s.n_rays:
-                rng_mm, ex, ey = cast_beam(obstacles, x, y, pose[2], half,
-                                           s.max_range_mm, s.n_rays)
-            else:
-                rng_mm, ex, ey = cast_cone(obstacles, x, y, pose[2], half, s.max_range_mm)
-            if math.isfinite(rng_mm) and s.range_noise_mm:
-                rng_mm = max(0.0, rng_mm + s.range_noise_mm * float(self.rng.standard_normal()))
-            readings.append((rng_mm, ex, ey))
-        self._sonar_early = readings[0][0]
-        self._sonar_range, ex_, ey_ = readings[1]
-        self._echo = (ex_, ey_)
+        sensors = []  # (x, y, heading, half angle): every heeded sonar halfway, then at the end
+        for px, py, pt in (((a[0] + b[0]) / 2, (a[1] + b[1]) / 2, (a[2] + b[2]) / 2), b):
+            c, sn = math.cos(pt), math.sin(pt)
+            for mx, my, mh, half in self._mounts:
+                sensors.append((px + c * mx - sn * my, py + sn * mx + c * my, pt + mh, half))
+        k = len(self._mounts)
+        if s.n_rays:
+            got = [cast_beam(obstacles, *q, s.max_range_mm, s.n_rays) for q in sensors]
+        elif k == 1:
+            got = [cast_cone(obstacles, *q, s.max_range_mm) for q in sensors]
+        else:
+            ranges, ex, ey = cast_cones(obstacles, *np.array(sensors).T, s.max_range_mm)
+            got = list(zip(ranges.tolist(), ex.tolist(), ey.tolist(), strict=True))
+        noise = s.range_noise_mm
+        best = INF
+        j = k
+        for i, reading in enumerate(got):
+            rng_mm = reading[0]
+            if noise and rng_mm != INF:
+                rng_mm = max(0.0, rng_mm + noise * float(self.rng.standard_normal()))
+            if i == k:
+                self._sonar_early = best
+                best = INF
+            if rng_mm < best or i == k:
+                best, j = rng_mm, i
+        self._sonar_range = best
+        if best != INF:
+            self._echo = (float(got[j][1]), float(got[j][2]))
+            self._sensor = (sensors[j][0], sensors[j][1])
+        else:
+            self._echo = self._sensor = (NAN, NAN)
 
     def run(self, duration_s: float) -> None:
         """Advance by ``duration_s`` of simulated time (whole periods)."""

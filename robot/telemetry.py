@@ -7,7 +7,13 @@ Rows are staged in one flat list of floats and packed into float64 blocks of
 
 from __future__ import annotations
 
+from collections import deque
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from robot.contact import Contact
 
 COLUMNS: tuple[str, ...] = (
     "time_s",
@@ -20,15 +26,20 @@ COLUMNS: tuple[str, ...] = (
     "pulses_left", "pulses_right",
     "status", "active_seq", "fifo_depth",
     "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm",
+    "sonar_x_mm", "sonar_y_mm",
 )
-"""Column names, in row order. Units are in the names. ``target_*`` and ``echo_*`` are NaN
-when there is no temporary target or no echo; sonar ranges are inf when nothing echoes.
-``sonar_early_mm`` is the reading 5 ms into the period, ``sonar_range_mm`` the one at its end.
+"""Column names, in row order. Units are in the names. ``target_*``, ``echo_*`` and
+``sonar_x/y`` are NaN when there is no temporary target or no echo; sonar ranges are inf when
+nothing echoes. ``sonar_early_mm`` is the reading 5 ms into the period, ``sonar_range_mm``
+the one at its end (of a ring, the nearest echo of the sonars the stop rule heeds), whose
+echo point is ``echo_*`` and whose sonar stood at ``sonar_x/y_mm``.
 Angles are not wrapped (they are continuous over the run)."""
 
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
 WIDTH = len(COLUMNS)
 BLOCK_ROWS = 4096
+CONTACTS_KEPT = 1000
+"""Contacts a telemetry keeps (the newest; :attr:`Telemetry.contact_count` counts them all)."""
 
 
 class Telemetry:
@@ -45,6 +56,22 @@ class Telemetry:
         self._staged: list[float] = []
         self._rows = 0
         self._released = 0  # rows at the start whose blocks were let go (release)
+        self.contacts: deque[Contact] = deque(maxlen=CONTACTS_KEPT)
+        """The body's contacts with obstacles (``robot.contact.Contact``), oldest first: an
+        event beside the rows, not a column (a contact is rare)."""
+        self.contact_count = 0
+
+    def note_contact(self, contact: Contact) -> None:
+        """Keep one contact (dated: ``contact.time_s`` on the robot's clock)."""
+        self.contacts.append(contact)
+        self.contact_count += 1
+
+    def contacts_from(self, number: int) -> list[Contact]:
+        """The contacts numbered ``number`` on (0 = the first ever), those still kept."""
+        new = self.contact_count - number
+        if new <= 0:
+            return []
+        return list(self.contacts)[-min(new, len(self.contacts)):]
 
     def append(self, row: tuple[float, ...]) -> None:
         """Add one row (a tuple of ``WIDTH`` floats in column order)."""
@@ -95,4 +122,6 @@ class Telemetry:
         other._staged = list(self._staged)
         other._rows = self._rows
         other._released = self._released
+        other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
+        other.contact_count = self.contact_count
         return other

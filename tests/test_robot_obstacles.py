@@ -142,6 +142,7 @@ def test_a_thin_pillar_just_off_the_axis_at_top_speed_stops_the_exact_cone_not_t
     r.run(6.0)
     gap = _closest_approach_mm(r, *pillar)
     if n_rays == 0:  # the whole cone: the pillar is seen from afar and the robot stops
-        assert gap > 0.0 and r.executive.obstacle
-    else:  # the fan's rays pass beside it until too late: the body reaches the pillar
-        assert gap <= 0.0
+        assert gap > 0.0 and r.executive.obstacle and r.first_contact is None
+    else:  # the fan's rays pass beside it until too late: the body hits the pillar
+        assert r.first_contact is not None and gap < 0.01
+        assert r.executive.error_message == r.first_contact.message
