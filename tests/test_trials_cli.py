@@ -25,8 +25,8 @@ def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path
     report = json.loads(done.stdout)
     assert list(report) == ["straight", "left-turn", "u-turn", "lane-change"]
     for entry in report.values():
-        assert entry["n"] == 3 and entry["failed"] == []
-        assert set(entry) == {"n", "failed", "x_e_cm", "y_e_cm", "theta_e_deg"}
+        assert entry["n"] == 3 and entry["failed"] == [] and entry["collisions"] == 0
+        assert set(entry) == {"n", "failed", "collisions", "x_e_cm", "y_e_cm", "theta_e_deg"}
         for err in ("x_e_cm", "y_e_cm", "theta_e_deg"):
             assert set(entry[err]) == MEASURES
             lo, hi = entry[err]["ci95"]

@@ -54,7 +54,8 @@ def test_the_trial_goes_on_and_the_report_counts_and_lists_the_failures(tmp_path
     assert "trial-x-u-turn-deviation.png" in shown
     files = write_reports(ts, tmp_path, "x")
     csv = (tmp_path / "trial-x.csv").read_text().splitlines()
-    assert csv[0].endswith(",failure")
+    assert csv[0].endswith(",failure,contact_x_cm,contact_y_cm")
     assert csv[1].startswith("straight,0,0,,,,") and "OBSTACLE" in csv[1]
-    assert csv[4].startswith("u-turn,0,0,") and csv[4].endswith(",")
+    assert csv[1].endswith(",,")  # held back by an obstacle, it hit none
+    assert csv[4].startswith("u-turn,0,0,") and csv[4].endswith(",,,")
     assert all(f.is_file() for f in files)

@@ -84,8 +84,10 @@ def run_counts(ts: TrialSet) -> str:
     failed = ts.failures
     text = f"{ts.n} run{'s' if ts.n != 1 else ''} per maneuver"
     if failed:
-        text += (f"; {len(failed)} of {ts.n * len(ts.maneuvers)} failed (listed below), "
-                 "the statistics are of the finished runs")
+        hits = sum(r.collided for r in failed)
+        text += (f"; {len(failed)} of {ts.n * len(ts.maneuvers)} failed (listed below"
+                 + (f"; {hits} of them hit an obstacle" if hits else "")
+                 + "), the statistics are of the finished runs")
     return text
 
 
@@ -180,6 +182,13 @@ def _failures(doc: Document, ts: TrialSet) -> None:
           "on with the next run):")
     doc.table(["maneuver", "run", "why"], [[r.maneuver, str(r.run), r.failure or ""]
                                           for r in failed])
+    hits = {name: sum(r.collided for r in ts.runs_of(name)) for name in ts.maneuvers}
+    if any(hits.values()):
+        doc.p("Collisions (runs whose body hit an obstacle of the layout: the robot stopped "
+              "against it in ERROR): " + ", ".join(
+                  f"{name} {k} of {len(ts.runs_of(name))}" for name, k in hits.items())
+              + ". Where each hit is in the CSV (`contact_x_cm`, `contact_y_cm`, the "
+              "maneuver's frame).")
 
 
 def _measures(doc: Document, ts: TrialSet) -> None:

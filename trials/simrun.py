@@ -40,7 +40,9 @@ class RunResult:
     ``seed``: the trial's seed, None for a run this process did not simulate (its randomness
     is the robot's own). ``failure``: why the run could not finish (its errors are then NaN,
     ``true_end`` is where the body stood when it was given up, or the last known estimate),
-    None for a finished run."""
+    None for a finished run. ``contact``: where the body first hit an obstacle (mm, the
+    maneuver's frame), None when it hit none; a run that hit one failed (the robot stopped in
+    ERROR, ``failure`` its message)."""
 
     @property
     def finished(self) -> bool:
@@ -59,6 +61,12 @@ class RunResult:
     trace: dict[str, np.ndarray] | None = None
     measured_end: Pose | None = None
     failure: str | None = None
+    contact: tuple[float, float] | None = None
+
+    @property
+    def collided(self) -> bool:
+        """The body hit an obstacle during the run."""
+        return self.contact is not None
 
 
 def execute(handle: RobotHandle, commands: Iterable[tuple[int, Command]],
@@ -103,13 +111,17 @@ def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int
         execute(SimHandle(1, robot), maneuver.commands, MAX_RUN_S if max_s is None else max_s)
     except TrialError as exc:  # recorded as a failed run: the trial goes on
         failure = str(exc)
+    if failure is None and robot.executive.error_message is not None:  # a collision
+        failure = robot.executive.error_message
     trace = None
     if record and robot.telemetry is not None:
         cols = robot.telemetry.columns()
         trace = {k: np.asarray(cols[k], dtype=np.float64) for k in TRACE_COLUMNS}
+    hit = robot.first_contact
+    contact = None if hit is None else (hit.x_mm, hit.y_mm)
     if failure is not None:
         return failed_run(maneuver.name, run_index, seed, failure, robot.true_pose,
-                          robot.estimated_pose, robot.time_s, trace)
+                          robot.estimated_pose, robot.time_s, trace, contact)
     measured = measured_end_pose(robot.true_pose, profile.measurement, robot.rng)  # after
     # the run, from a child stream: the robot's draws are not shifted
     x_e, y_e, t_e = end_errors(maneuver.target_pose, measured)
@@ -119,8 +131,10 @@ def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int
 
 def failed_run(maneuver: str, run_index: int, seed: int | None, reason: str, where: Pose,
                estimated: Pose, time_s: float,
-               trace: dict[str, np.ndarray] | None = None) -> RunResult:
-    """The result of a run that could not finish: NaN errors, ``reason`` as its failure."""
+               trace: dict[str, np.ndarray] | None = None,
+               contact: tuple[float, float] | None = None) -> RunResult:
+    """The result of a run that could not finish: NaN errors, ``reason`` as its failure
+    (``contact``: where the body hit an obstacle, if it did)."""
     nan = float("nan")
     return RunResult(maneuver, run_index, seed, nan, nan, nan, where, estimated, time_s,
-                     trace, None, reason)
+                     trace, None, reason, contact)

@@ -41,8 +41,10 @@ def t_975(dof: int) -> float:
 def runs_frame(runs: Sequence[RunResult]) -> pd.DataFrame:
     """One row per run: maneuver, run, seed (empty for a robot this process did not
     simulate), the three errors (of the measured end pose; empty for a failed run), the
-    measured, true and estimated end poses (cm, degrees), the run's time and ``failure``
-    (why it could not finish; empty for a finished run).
+    measured, true and estimated end poses (cm, degrees), the run's time, ``failure``
+    (why it could not finish; empty for a finished run) and where the body first hit an
+    obstacle (``contact_x_cm``, ``contact_y_cm``, the maneuver's frame; empty for a run that
+    hit nothing).
     The measured end pose is the true one plus the profile's ``[measurement]`` reading errors
     (trials.measure.measured_end_pose; the true one where the run has no ``measured_end``).
     Built column by column (numpy over all runs at once; the same numbers as converting
@@ -69,6 +71,10 @@ def runs_frame(runs: Sequence[RunResult]) -> pd.DataFrame:
         columns[f"{prefix}_theta_deg"] = rad_to_deg(pose[:, 2])
     columns["time_s"] = np.array([r.time_s for r in runs], dtype=np.float64)
     columns["failure"] = [r.failure or "" for r in runs]
+    hit = np.array([(np.nan, np.nan) if r.contact is None else r.contact for r in runs],
+                   dtype=np.float64).reshape(len(runs), 2)
+    columns["contact_x_cm"] = mm_to_cm(hit[:, 0])
+    columns["contact_y_cm"] = mm_to_cm(hit[:, 1])
     return pd.DataFrame(columns)
 
 
@@ -94,10 +100,11 @@ def describe(values: Any) -> dict[str, Any]:
 
 
 def summarize(frame: pd.DataFrame, order: Sequence[str] | None = None) -> dict[str, Any]:
-    """``{maneuver: {"n": n, "failed": [{"run": i, "reason": text}, ...], "x_e_cm":
-    {measures}, "y_e_cm": ..., "theta_e_deg": ...}}`` in ``order`` (default: first
-    appearance in the frame): ``n`` counts the finished runs, the statistics are theirs, and
-    ``failed`` lists the runs that could not finish."""
+    """``{maneuver: {"n": n, "failed": [{"run": i, "reason": text}, ...], "collisions": k,
+    "x_e_cm": {measures}, "y_e_cm": ..., "theta_e_deg": ...}}`` in ``order`` (default:
+    first appearance in the frame): ``n`` counts the finished runs, the statistics are
+    theirs, ``failed`` lists the runs that could not finish and ``collisions`` counts the
+    runs whose body hit an obstacle (each of them is among the failed)."""
     names = list(order) if order is not None else list(frame["maneuver"].unique())
     out: dict[str, Any] = {}
     for name in names:
@@ -107,7 +114,9 @@ def summarize(frame: pd.DataFrame, order: Sequence[str] | None = None) -> dict[s
         entry: dict[str, Any] = {
             "n": len(done),
             "failed": [{"run": int(r), "reason": str(why)}
-                       for r, why in zip(failed["run"], failed["failure"], strict=True)]}
+                       for r, why in zip(failed["run"], failed["failure"], strict=True)],
+            "collisions": int(part["contact_x_cm"].notna().sum()) if "contact_x_cm" in part
+            else 0}
         for col in ERRORS:
             entry[col] = describe(done[col])
         out[name] = entry
