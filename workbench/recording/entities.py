@@ -38,6 +38,9 @@ LABEL_COLOR: Rgba = (200, 200, 200, 255)
 PATH_COLOR: Rgba = (245, 225, 120, 200)
 TARGET_COLOR: Rgba = (255, 80, 80, 255)
 SONAR_COLOR: Rgba = (120, 255, 180, 160)
+CONTACT_COLOR: Rgba = (255, 50, 50, 255)
+CONTACTS_DRAWN = 100
+"""A robot's contact entity shows at most its newest this many contacts."""
 WHEEL_COLORS: tuple[Rgba, Rgba] = ((64, 156, 255, 255), (255, 140, 40, 255))
 
 COMMAND_WIDTH_PX = 3.0
@@ -200,6 +203,8 @@ def log_robot_styles(rec: Any, robot_id: int, body_cm: tuple[float, float] | Non
         radii=0.4, colors=SONAR_COLOR, draw_order=30.0), static=True)
     rec.log(e(robot_id, "sonar"), rr.Points2D.from_fields(
         radii=2.0, colors=(120, 255, 180, 255), draw_order=31.0), static=True)
+    rec.log(e(robot_id, "contact"), rr.Points2D.from_fields(
+        radii=2.5, colors=CONTACT_COLOR, show_labels=True, draw_order=60.0), static=True)
     if wheels:
         log_wheel_styles(rec, robot_id)
 
@@ -287,6 +292,20 @@ def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray) -> N
 
     rec.send_columns(entity, indexes=idx, columns=rr.Scalars.columns(
         scalars=np.asarray(values, dtype=np.float64)))
+
+
+def send_contacts(rec: Any, robot_id: int, idx: list[Any], xy_cm: Sequence[np.ndarray],
+                  labels: Sequence[list[str]]) -> None:
+    """``world/robots/<n>/contact``: per row (a contact's time) the points where the body
+    has hit obstacles so far (the newest :data:`CONTACTS_DRAWN`), each labelled with what
+    it hit."""
+    import rerun as rr
+
+    lengths = np.array([len(p) for p in xy_cm], dtype=np.int32)
+    cols = rr.Points2D.columns(positions=np.concatenate(xy_cm),
+                               labels=[s for row in labels for s in row])
+    rec.send_columns(robot_entity(robot_id, "contact"), indexes=idx,
+                     columns=cols.partition(lengths))
 
 
 def send_text(rec: Any, entity: str, idx: list[Any], text: Sequence[str],

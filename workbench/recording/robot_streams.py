@@ -63,11 +63,11 @@ class RobotStreams:
         if body is not None:
             self.body_cm: tuple[float, float] | None = (
                 body.length_mm / MM_PER_CM, body.width_mm / MM_PER_CM)
-            self.sonar_offset_cm = body.sonar_offset_mm / MM_PER_CM
         else:
             self.body_cm = None
-            self.sonar_offset_cm = 0.0
         self.sent = 0  # telemetry rows taken
+        self.contacts_sent = 0  # telemetry contacts taken
+        self.contacts: list[tuple[float, float, str]] = []  # drawn: x_cm, y_cm, label
         self.trail = TrailSegments()
         self.paths = PathTracker()
         self.paths_dirty = False
@@ -139,10 +139,33 @@ class RobotStreams:
         for side, kind in WHEELS:
             self._part(rec, f"{side}/{kind}", Rows(
                 t, wall, cols[f"{TELEMETRY_KEY[kind]}_{side}_mm_s"][:, None]))
-        self._send_sonar(rec, t, wall, tx, ty, tth, cols)
+        self._send_sonar(rec, t, wall, cols)
         self._send_status(rec, t, wall, cols["status"].astype(np.int64))
         self._send_trail(rec, tx, ty, float(t[-1]), None if wall is None else float(wall[-1]))
+        self._send_contacts(rec, wall_at)
         return n
+
+    def _send_contacts(self, rec: Any, wall_at: Any) -> None:
+        """The body's new contacts: the point (``contact``, with the points before it) and
+        the robot's ERROR message as a console line."""
+        tel = self.telemetry
+        assert tel is not None
+        new = tel.contacts_from(self.contacts_sent)
+        if not new:
+            return
+        self.contacts_sent = tel.contact_count
+        t = np.array([c.time_s for c in new])
+        wall = wall_at(t)
+        idx = ent.time_indexes(t, wall)
+        points, labels = [], []
+        for c in new:
+            self.contacts.append((c.x_mm / MM_PER_CM, c.y_mm / MM_PER_CM, f"hit {c.name}"))
+            del self.contacts[:-ent.CONTACTS_DRAWN]
+            points.append(np.array([p[:2] for p in self.contacts]))
+            labels.append([p[2] for p in self.contacts])
+        ent.send_contacts(rec, self.robot_id, idx, points, labels)
+        ent.send_text(rec, ent.CONSOLE, ent.time_indexes(t, wall),
+                      [f"robot {self.robot_id} ! {c.message}" for c in new], ["ERROR"] * len(new))
 
     def _send_polled(self, rec: Any, live: bool) -> int:
         p = self.polled
@@ -189,15 +212,15 @@ class RobotStreams:
             side, kind = name.split("/")
             ent.send_scalars(rec, ent.wheel_entity(rid, side, kind), idx, v[:, 0])
 
-    def _send_sonar(self, rec: Any, t: np.ndarray, wall: np.ndarray | None, tx: np.ndarray,
-                    ty: np.ndarray, tth: np.ndarray, cols: dict[str, np.ndarray]) -> None:
-        """The ray starts at the sensor (``sonar_offset`` ahead of the axle); with no echo
-        nothing is drawn, so the sensor's place is left out then (NaN) and a robot whose
-        sonar sees nothing sends no sonar rows while it drives."""
-        off = self.sonar_offset_cm
+    def _send_sonar(self, rec: Any, t: np.ndarray, wall: np.ndarray | None,
+                    cols: dict[str, np.ndarray]) -> None:
+        """The ray starts at the sonar that saw the echo (``sonar_x/y_mm``: of a ring, the
+        one whose echo was the nearest); with no echo nothing is drawn, so the sensor's place
+        is left out then (NaN) and a robot whose sonar sees nothing sends no sonar rows while
+        it drives."""
         echo = np.column_stack([cols["echo_x_mm"], cols["echo_y_mm"]]) / MM_PER_CM
         seen = np.isfinite(echo).all(axis=1)
-        sensor = np.column_stack([tx + off * np.cos(tth), ty + off * np.sin(tth)])
+        sensor = np.column_stack([cols["sonar_x_mm"], cols["sonar_y_mm"]]) / MM_PER_CM
         sensor[~seen] = np.nan
         self._part(rec, "sonar", Rows(t, wall, np.column_stack(
             [echo, cols["sonar_range_mm"] / MM_PER_CM, sensor])))
