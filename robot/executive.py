@@ -205,7 +205,7 @@ class Executive:
         self.speed_mm_s = 0.0
         self.cmd_left_mm_s = self.cmd_right_mm_s = 0.0
         self._manual_left_s = 0.0
-        self.target = None
+        self._aim = None
 
     def clear_error(self) -> None:
         """Leave ERROR (the master acknowledged it)."""

@@ -221,7 +221,9 @@ class SimRobot:
         elif k == 1:
             got = [cast_cone(obstacles, *q, s.max_range_mm) for q in sensors]
         else:
-            ranges, ex, ey = cast_cones(obstacles, *np.array(sensors).T, s.max_range_mm)
+            q = np.array(sensors)
+            ranges, ex, ey = cast_cones(obstacles, q[:, 0], q[:, 1], q[:, 2], q[:, 3],
+                                        s.max_range_mm)
             got = list(zip(ranges.tolist(), ex.tolist(), ey.tolist(), strict=True))
         noise = s.range_noise_mm
         best = INF

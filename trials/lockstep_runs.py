@@ -50,7 +50,8 @@ def maneuver_program(name: str) -> Program:
 def not_covered(job: Job) -> str | None:
     """Why the kernel cannot carry out ``job``, or None."""
     if job.obstacles is not None:
-        return "a layout's obstacles are in view and the kernel has no sonar"
+        return ("a layout's obstacles are in view and the kernel has no sonar and no "
+                "contact")
     try:
         maneuver_program(job.maneuver)
     except NotCovered as exc:

@@ -21,6 +21,10 @@ _STATE = [INDEX[c] for c in (
 """The columns that make a resting robot's row "unchanged" (``SimRobot._record``'s state;
 the sonar's echo flag is always off in the kernel)."""
 
+_NO_ECHO_INF = [INDEX[c] for c in ("sonar_early_mm", "sonar_range_mm")]
+_NO_ECHO_NAN = [INDEX[c] for c in ("echo_x_mm", "echo_y_mm", "sonar_x_mm", "sonar_y_mm")]
+"""Sonar columns of a row with no echo: ranges inf, the echo's and the sensor's place NaN."""
+
 
 def kept_rows(time_s: np.ndarray, same: np.ndarray, period_s: float) -> list[int]:
     """Indexes of the rows ``SimRobot`` keeps, given each row's time and whether it rests
@@ -76,8 +80,8 @@ class TraceRecorder:
                    ex.fed - ex.popped)
         for c, values in enumerate(columns, start=1):
             rows[:, c] = values[i]
-        rows[:, 21:23] = math.inf
-        rows[:, 23:25] = math.nan
+        rows[:, _NO_ECHO_INF] = math.inf  # the kernel has no sonar: no echo
+        rows[:, _NO_ECHO_NAN] = math.nan
         state = rows[:, _STATE]
         rest = (rows[:, INDEX["pulses_left"]] == 0.0) & (rows[:, INDEX["pulses_right"]] == 0.0)
         prev = self._prev[pos]
