@@ -1,6 +1,6 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
-    python benchmarks/bench_recording.py overhead [--laps 20] [--repeats 5]
+    python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
     python benchmarks/bench_recording.py trial [--n 10000] [--workbench PATH]
 
@@ -204,7 +204,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="part", required=True)
     p = sub.add_parser("overhead")
-    p.add_argument("--laps", type=int, default=20)
+    p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=5)
     p = sub.add_parser("idle")
     p.add_argument("--seconds", type=float, default=60.0)

@@ -20,10 +20,12 @@ import numpy as np
 
 
 def differs(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Per row, True where any column of ``a`` differs from ``b`` (NaN equals NaN);
-    ``a`` and ``b`` broadcast to (n, k), the result is (n,)."""
-    same = (a == b) | (np.isnan(a) & np.isnan(b))
-    return ~np.all(same, axis=-1)
+    """Per row, True where any column of float64 ``a`` differs from ``b`` bit for bit (so a
+    NaN equals the same NaN; 0.0 and -0.0 differ, which only sends a row more); ``a`` and
+    ``b`` (n, k), the result is (n,)."""
+    a64 = np.ascontiguousarray(a, dtype=np.float64).view(np.int64)
+    b64 = np.ascontiguousarray(b, dtype=np.float64).view(np.int64)
+    return np.any(a64 != b64, axis=-1)
 
 
 @dataclass

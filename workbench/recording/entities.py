@@ -247,11 +247,12 @@ def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
 
     n = len(x_cm)
     half = np.asarray(theta_rad, dtype=np.float64) / 2.0
-    zeros = np.zeros(n)
+    translation = np.zeros((n, 3), dtype=np.float32)  # rerun's own type: no conversion
+    translation[:, 0], translation[:, 1] = x_cm, y_cm
+    quaternion = np.zeros((n, 4), dtype=np.float32)  # x, y, z, w: about z
+    quaternion[:, 2], quaternion[:, 3] = np.sin(half), np.cos(half)
     cols = [
-        *rr.Transform3D.columns(translation=np.column_stack([x_cm, y_cm, zeros]),
-                                quaternion=np.column_stack([zeros, zeros, np.sin(half),
-                                                            np.cos(half)])),
+        *rr.Transform3D.columns(translation=translation, quaternion=quaternion),
         *rr.AnyValues.columns(x_cm=f64_array(x_cm), y_cm=f64_array(y_cm),
                               theta_deg=f64_array(np.degrees(theta_rad))),
     ]
@@ -264,7 +265,7 @@ def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: n
     import rerun as rr
 
     valid = np.isfinite(x_cm) & np.isfinite(y_cm)
-    xy = np.column_stack([x_cm[valid], y_cm[valid]])
+    xy = np.column_stack([x_cm[valid], y_cm[valid]]).astype(np.float32)
     rec.send_columns(entity, indexes=idx, columns=rr.Points2D.columns(
         positions=xy).partition(valid.astype(np.int32)))
 
