@@ -79,7 +79,10 @@ def test_screenshot_shows_the_room_and_the_square(room_recording, tmp_path):
     assert np.median(ry) > (wy.min() + wy.max()) / 2
 
 
-def test_web_viewer_is_served_on_localhost_and_stops_with_the_command(room_recording):
+@pytest.mark.parametrize("ending", [signal.SIGTERM, signal.SIGKILL])
+def test_web_viewer_is_served_on_localhost_and_stops_with_the_command(room_recording, ending):
+    """SIGTERM: the command stops its viewer; SIGKILL (nothing handled): the viewer gets the
+    parent-death signal and ends too."""
     proc = subprocess.Popen(["workbench", "view", str(room_recording), "--web"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=ENV)
@@ -92,7 +95,7 @@ def test_web_viewer_is_served_on_localhost_and_stops_with_the_command(room_recor
         with urllib.request.urlopen(f"http://127.0.0.1:{web_port}/", timeout=10) as resp:
             assert resp.status == 200
             assert b"<html" in resp.read(4096).lower()
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(ending)
         proc.wait(timeout=20)
     finally:
         if proc.poll() is None:
