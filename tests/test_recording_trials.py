@@ -12,7 +12,8 @@ import pytest
 
 from robot.profile import load_profile
 from robot.sonar import Obstacles
-from trials.trial import run_trial_set
+from trials.batch import Job, run_jobs
+from trials.trial import TrialSet, summarize_runs
 from workbench.recording.files import partial_path
 from workbench.recording.replay import entity_table, open_recording, summary, write_csv
 from workbench.recording.trial_replay import info, maneuvers, runs_table
@@ -24,13 +25,16 @@ WALL = Obstacles.from_shapes(segments=[(300.0, -500.0, 300.0, 500.0)])
 
 @pytest.fixture(scope="module")
 def trial(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setattr("trials.simrun.MAX_RUN_S", 8.0)  # in this process: workers=1
-    try:
-        ts = run_trial_set(load_profile("paper"), ["u-turn", "straight"], 4, 3,
-                           ablation=False, workers=1, obstacles={"straight": WALL})
-    finally:
-        mp.undo()
+    """Three u-turns, and three straights the wall holds until they are given up (after 3 s
+    of simulated time, so that the fixture stays quick)."""
+    prof = load_profile("paper")
+    names = ("u-turn", "straight")
+    jobs = [Job("u-turn", prof, "u-turn", 3, 3, record_first=3),
+            Job("straight", prof, "straight", 3, 3, record_first=3, obstacles=WALL, max_s=3.0)]
+    results = run_jobs(jobs, workers=1)
+    runs = [r for name in names for r in results[name]]
+    frame, summary = summarize_runs(runs, names)
+    ts = TrialSet("paper", 3, 3, names, runs, frame, summary)
     path = tmp_path_factory.mktemp("trial") / "trial.rrd"
     save_recording(ts, path, "all")
     return ts, path
@@ -48,9 +52,9 @@ def test_replay_reads_every_run_back_with_its_errors_and_failures(trial):
     ts, path = trial
     rec = open_recording(path)
     assert maneuvers(rec) == ["u-turn", "straight"]  # the trial's order
-    assert info(rec)["n"] == 4 and info(rec)["seed"] == 3 and info(rec)["profile"] == "paper"
+    assert info(rec)["n"] == 3 and info(rec)["seed"] == 3 and info(rec)["profile"] == "paper"
     table = runs_table(rec)
-    assert len(table) == len(ts.runs) == 8
+    assert len(table) == len(ts.runs) == 6
     for r, row in zip(ts.runs, table.itertuples(), strict=True):
         assert (row.maneuver, row.run, row.finished) == (r.maneuver, r.run, r.finished)
         if r.finished:
@@ -67,12 +71,12 @@ def test_the_summary_lists_runs_statistics_and_failures(trial):
     ts, path = trial
     text = summary(path)
     assert text.startswith(f"{path}: trial recording, 2 maneuver(s): u-turn, straight")
-    assert "u-turn: 4 runs (0..3), 4 finished" in text
-    assert "straight: 4 runs (0..3), 0 finished" in text
+    assert "u-turn: 3 runs (0..2), 3 finished" in text
+    assert "straight: 3 runs (0..2), 0 finished" in text
     x = np.array([r.x_e_cm for r in ts.runs_of("u-turn")])
     assert f"x_e      mean {x.mean():+.3f} cm  sd {x.std(ddof=1):.3f} cm" in text
     assert f"  run 2 failed: {ts.runs_of('straight')[2].failure}" in text
-    assert "profile paper, robot sim, seed 3, n 4" in text
+    assert "profile paper, robot sim, seed 3, n 3" in text
 
 
 def test_replay_csv_of_a_trial_is_one_row_per_run(trial, tmp_path):
@@ -80,10 +84,10 @@ def test_replay_csv_of_a_trial_is_one_row_per_run(trial, tmp_path):
 
     _, path = trial
     out = tmp_path / "runs.csv"
-    assert write_csv(path, out) == 8
+    assert write_csv(path, out) == 6
     rows = list(csv.DictReader(out.open()))
-    assert [r["maneuver"] for r in rows] == ["u-turn"] * 4 + ["straight"] * 4
-    assert rows[4]["finished"] == "False" and "OBSTACLE" in rows[4]["failure"]
+    assert [r["maneuver"] for r in rows] == ["u-turn"] * 3 + ["straight"] * 3
+    assert rows[3]["finished"] == "False" and "OBSTACLE" in rows[3]["failure"]
 
 
 def test_each_maneuver_has_its_traced_paths_and_a_grid_around_them(trial):

@@ -42,6 +42,10 @@ BATCH_ROWS = 4 * BLOCK_ROWS
 """Rows per batch of a session not watched live: each batch costs about 3 ms whatever its
 size (rerun builds a chunk per entity per call, some 0.3 ms each), so batches are large."""
 
+CLOSE_FLUSH_S = 5.0
+"""How long closing waits for the sinks to take what is left (a viewer that went away would
+make it wait this long; the file's own sink is done long before)."""
+
 LIVE_COST_FACTOR = 20.0
 """A live session sends at most one batch per this many times the last batch's cost (so
 sending stays under about 5% of the wall time as a long session's telemetry grows)."""
@@ -297,7 +301,7 @@ class SessionRecorder:
                     _remove(self.session.step_hooks, self._on_step)
                     _remove(self.session.listeners, self._on_entry)
                 try:
-                    self.rec.flush(timeout_sec=10.0)
+                    self.rec.flush(timeout_sec=CLOSE_FLUSH_S)
                 except Exception as exc:  # a viewer that went away: rerun raises RuntimeError
                     failure = exc
                 self.rec.disconnect()
