@@ -24,11 +24,12 @@ _sin, _cos = math.sin, math.cos
 class Plant:
     """The true body of one robot.
 
-    ``run_index`` counts the runs this robot has driven before (wheel wear grows with it).
-    All randomness comes from ``rng``: one normal when the body is made (the run's own
-    diameter mismatch, drawn whether or not ``diameter_mismatch_sigma`` is zero, so that the
-    sigma never shifts the draws after it), then the slip noise; with no slip noise the plant
-    draws nothing more, and a body at rest draws nothing either, so how long a robot idles
+    ``driven_m``: metres the wheels rolled before this run (wheel wear grows with it,
+    ``robot.wear``).
+    All randomness comes from ``rng``: two normals when the body is made (the run's own
+    diameter mismatch, then its own scale error, drawn whether or not their sigmas are zero,
+    so that a sigma never shifts the draws after it), then the slip noise; with no slip noise
+    the plant draws nothing more, and a body at rest draws nothing either, so how long a robot idles
     never shifts its random stream.
 
     ``contact_model`` (``robot.contact.ContactModel``, set by ``robot.sim.SimRobot`` for a
@@ -37,10 +38,11 @@ class Plant:
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
-                 run_index: int = 0) -> None:
+                 driven_m: float = 0.0) -> None:
         g, e = profile.geometry, profile.errors
-        worn = 1.0 - worn_fraction(e, run_index)
         mismatch = e.diameter_mismatch + e.diameter_mismatch_sigma * float(rng.standard_normal())
+        scale = e.scale_error + e.scale_sigma * float(rng.standard_normal())
+        worn = (1.0 + scale) * (1.0 - worn_fraction(e, driven_m))
         self.diameter_mismatch = mismatch
         """This body's right wheel mm/pulse over the left's, minus one (before wear)."""
         self.mm_per_pulse_left = g.mm_per_pulse_left * worn * (1.0 - 0.5 * mismatch)
@@ -78,7 +80,10 @@ class Plant:
 
         ``cmd_*_mm_s`` are the ramped wheel speed commands the steppers ran at: their change
         over the period is each wheel's acceleration, which drives the slip. (The whole pulse
-        counts jitter by a pulse from period to period; a stepper's rate does not.)
+        counts jitter by a pulse from period to period; a stepper's rate does not.) The
+        acceleration slip has the sign of the traction: a wheel speeding up loses travel, a
+        wheel slowing down (its speed command falling in magnitude) gains it, the body
+        sliding on farther than the wheel turns; the per-period random slip always loses.
         """
         period = self.period_s
         travel_left = pulses_left * self.mm_per_pulse_left
@@ -86,6 +91,10 @@ class Plant:
         if self._slips and (pulses_left or pulses_right):
             accel_left = abs(cmd_left_mm_s - self._last_cmd_left) / period
             accel_right = abs(cmd_right_mm_s - self._last_cmd_right) / period
+            if abs(cmd_left_mm_s) < abs(self._last_cmd_left):  # braking: the body slides on
+                accel_left = -accel_left
+            if abs(cmd_right_mm_s) < abs(self._last_cmd_right):
+                accel_right = -accel_right
             slip_left = accel_left * self._slip_per_accel
             slip_right = accel_right * self._slip_per_accel
             if self._slip_accel_sigma:

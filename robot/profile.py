@@ -96,11 +96,22 @@ class ErrorModel:
     """The error sources of paper section 5, each a named parameter of the simulated plant.
 
     - placement_sigma_mm / placement_sigma_deg: initial placement error (x, y each; heading).
-    - slip_per_accel_s2: wheel slip fraction per mm/s^2 of the wheel's acceleration.
-    - slip_accel_sigma_s2: random slip fraction per mm/s^2 of acceleration (half-normal), so
-      slip scatters most where the wheels speed up and slow down.
+    - slip_per_accel_s2: wheel slip fraction per mm/s^2 of the wheel's acceleration: a
+      wheel speeding up loses that fraction of its travel, a wheel slowing down gains it (the
+      body slides on: it goes farther than the wheel turns).
+    - slip_accel_sigma_s2: random slip fraction per mm/s^2 of acceleration (half-normal, with
+      the sign of slip_per_accel_s2's: lost speeding up, gained braking), so slip scatters
+      most where the wheels speed up and slow down.
     - slip_sigma: random slip fraction per period (half-normal: slip only loses travel).
-    - wear_per_run: fraction of mm/pulse lost per run as the rubber rings wear.
+    - wear_per_m: fraction of mm/pulse lost per metre the wheels roll, as the rubber rings
+      wear (``robot.wear``); it goes on across runs: the plant is told how far the wheels
+      rolled before the run.
+    - scale_error: both wheels' true mm/pulse over the nominal, minus one: the rubber ring
+      under the robot's weight rolls on a radius a little smaller than the one it was built
+      to (and the ring's cross-section has its tolerance).
+    - scale_sigma: the run-to-run part of it: each time the robot is put down, a normal draw
+      times this is added to scale_error (drawn even when the sigma is 0, after the
+      diameter mismatch's).
     - diameter_mismatch: the right wheel's true mm/pulse over the left's, minus one.
     - diameter_mismatch_sigma: the run-to-run part of it: each time the robot is put down,
       a normal draw times this is added to diameter_mismatch (the rubber rings' rolling radii
@@ -114,14 +125,16 @@ class ErrorModel:
     slip_per_accel_s2: float
     slip_accel_sigma_s2: float
     slip_sigma: float
-    wear_per_run: float
+    wear_per_m: float
+    scale_error: float
+    scale_sigma: float
     diameter_mismatch: float
     diameter_mismatch_sigma: float
     wheelbase_error_mm: float
     pulse_quantization: bool
 
     SOURCES = (
-        "placement", "slip", "wear", "diameter", "wheelbase", "quantization",
+        "placement", "slip", "wear", "scale", "diameter", "wheelbase", "quantization",
     )
 
     def only(self, source: str) -> ErrorModel:
@@ -132,7 +145,8 @@ class ErrorModel:
         keep = {
             "placement": ("placement_sigma_mm", "placement_sigma_deg"),
             "slip": ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma"),
-            "wear": ("wear_per_run",),
+            "wear": ("wear_per_m",),
+            "scale": ("scale_error", "scale_sigma"),
             "diameter": ("diameter_mismatch", "diameter_mismatch_sigma"),
             "wheelbase": ("wheelbase_error_mm",),
             "quantization": (),
@@ -143,7 +157,7 @@ class ErrorModel:
     @staticmethod
     def none() -> ErrorModel:
         """No error source: the ideal robot (pulses stay whole)."""
-        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
+        return ErrorModel(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True)
 
 
 @dataclass(frozen=True, slots=True)
@@ -266,7 +280,8 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
         "placement_sigma_mm": _non_negative, "placement_sigma_deg": _non_negative,
         "slip_per_accel_s2": _non_negative, "slip_accel_sigma_s2": _non_negative,
         "slip_sigma": _non_negative,
-        "wear_per_run": _non_negative, "diameter_mismatch": _any,
+        "wear_per_m": _non_negative, "scale_error": _any,
+        "scale_sigma": _non_negative, "diameter_mismatch": _any,
         "diameter_mismatch_sigma": _non_negative,
         "wheelbase_error_mm": _any, "pulse_quantization": bool,
     }),

@@ -65,22 +65,23 @@ class SimRobot:
       open floor: what the sonar sees and what the body collides with (``robot.contact``:
       the plant stops the body at the touch, the bumper puts the robot in ERROR; the
       contacts are ``contacts`` and the telemetry's).
-    - ``run_index``: runs this robot drove before (wheel wear).
+    - ``driven_m``: metres its wheels rolled before (wheel wear, ``robot.wear``).
     - ``record``: keep telemetry, one row per tick, and while the robot rests unchanged one
       row every ``rest_row_period_s`` (:data:`REST_ROW_PERIOD_S`; 0 keeps every tick).
     """
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator | None = None,
                  start_pose: Pose = (0.0, 0.0, 0.0), obstacles: Obstacles | None = None,
-                 run_index: int = 0, record: bool = True,
+                 driven_m: float = 0.0, record: bool = True,
                  rest_row_period_s: float = REST_ROW_PERIOD_S) -> None:
         self.profile = profile
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.executive = Executive(profile)
         ex = self.executive
         ex.x_mm, ex.y_mm, ex.theta_rad = start_pose
-        self.plant = Plant(profile, self.rng, placed_pose(profile, self.rng, start_pose),
-                           run_index)
+        self.placed_pose = placed_pose(profile, self.rng, start_pose)
+        """Where the body was truly put down (the placement error's draw)."""
+        self.plant = Plant(profile, self.rng, self.placed_pose, driven_m)
         self.telemetry = Telemetry() if record else None
         self.first_contact: Contact | None = None
         """The first contact of the body with an obstacle (None: it never touched one)."""

@@ -36,12 +36,12 @@ class ScalarRun:
 
 def scalar_runs(profiles: Sequence[RobotProfile], streams: Sequence[Sequence[Command]],
                 seeds: Sequence[int], starts: Sequence[tuple[float, float, float]],
-                run_index: Sequence[int], max_s: float) -> list[ScalarRun]:
+                driven_m: Sequence[float], max_s: float) -> list[ScalarRun]:
     """One SimRobot per stream, carried through it by the scalar path."""
     out = []
-    for profile, stream, seed, start, i in zip(profiles, streams, seeds, starts, run_index,
+    for profile, stream, seed, start, d in zip(profiles, streams, seeds, starts, driven_m,
                                                strict=True):
-        robot = SimRobot(profile, np.random.default_rng(seed), start, run_index=i)
+        robot = SimRobot(profile, np.random.default_rng(seed), start, driven_m=d)
         try:
             execute(SimHandle(1, robot), [(1, cmd) for cmd in stream], max_s)
             failed = False
@@ -53,11 +53,11 @@ def scalar_runs(profiles: Sequence[RobotProfile], streams: Sequence[Sequence[Com
 
 def fleet_run(profiles: Sequence[RobotProfile], streams: Sequence[Sequence[Command]],
               seeds: Sequence[int], starts: Sequence[tuple[float, float, float]],
-              run_index: Sequence[int], max_s: float):
+              driven_m: Sequence[float], max_s: float):
     """The same streams on one lockstep fleet, every robot's telemetry kept."""
     fleet = Lockstep(list(profiles), [compile_program(s) for s in streams],
                      [np.random.default_rng(s) for s in seeds], np.array(starts, float),
-                     np.array(run_index), max_s=max_s, issue_ahead=OUTBOX_HIGH_WATER,
+                     np.array(driven_m, float), max_s=max_s, issue_ahead=OUTBOX_HIGH_WATER,
                      telemetry=range(len(streams)))
     return fleet.run()
 
@@ -83,12 +83,12 @@ def assert_same_telemetry(scalar: np.ndarray, batch: np.ndarray, what: str,
 
 def assert_same_runs(profiles: Sequence[RobotProfile], streams: Sequence[Sequence[Command]],
                      seeds: Sequence[int], starts: Sequence[tuple[float, float, float]],
-                     run_index: Sequence[int] | None = None, max_s: float = 30.0) -> None:
+                     driven_m: Sequence[float] | None = None, max_s: float = 30.0) -> None:
     """Every stream ends alike on both paths (pose within tolerance, same time, same
     failure) with the same telemetry tick by tick."""
-    run_index = run_index if run_index is not None else [0] * len(streams)
-    ref = scalar_runs(profiles, streams, seeds, starts, run_index, max_s)
-    out = fleet_run(profiles, streams, seeds, starts, run_index, max_s)
+    driven_m = driven_m if driven_m is not None else [0.0] * len(streams)
+    ref = scalar_runs(profiles, streams, seeds, starts, driven_m, max_s)
+    out = fleet_run(profiles, streams, seeds, starts, driven_m, max_s)
     for i, run in enumerate(ref):
         what = f"robot {i}: {[cmd.mnemonic for cmd in streams[i]]}"
         assert bool(out.failed[i]) == run.failed, what

@@ -43,17 +43,18 @@ def test_every_maneuver_on_the_paper_profile_matches_with_the_same_draws():
     names = [n for n in MANEUVER_NAMES for _ in range(3)]
     assert_same_runs([PAPER] * len(names), [streams[n] for n in names],
                      list(range(len(names))), [load_maneuver(n).start_pose for n in names],
-                     run_index=[0, 17, 29] * 4)
+                     driven_m=[0.0, 17.5, 229.0] * 4)
 
 
 def test_the_figure_9_square_with_random_slips_and_fractional_pulses_matches():
     square = logged_on(c.Go(1000, 0, 0, -200), *[c.GoRel(0, 1000, D(90), -200)] * 3,
                        c.Stop(0, 0, D(-90)))
-    noisy = _with(PAPER, slip_accel_sigma_s2=2e-5, slip_sigma=2e-3, wear_per_run=1e-3)
+    noisy = _with(PAPER, slip_accel_sigma_s2=2e-5, slip_sigma=2e-3, wear_per_m=1e-4,
+                  scale_error=-2e-3, scale_sigma=1e-3, slip_per_accel_s2=8e-6)
     fractional = _with(noisy, pulse_quantization=False)
     profiles = [noisy, fractional, noisy, IDEAL]
     assert_same_runs(profiles, [square] * 4, [5, 6, 7, 8], [(0.0, 0.0, 0.0)] * 4,
-                     run_index=[3, 0, 60, 1], max_s=60.0)
+                     driven_m=[3.0, 0.0, 600.0, 1.0], max_s=60.0)
 
 
 def test_a_run_that_cannot_rest_in_time_fails_at_the_same_tick_and_pose():
@@ -101,14 +102,15 @@ def test_random_command_streams_on_the_ideal_profile_match_tick_by_tick(streams)
 _errors = st.fixed_dictionaries({
     "placement_sigma_mm": st.floats(0, 5), "placement_sigma_deg": st.floats(0, 1),
     "slip_per_accel_s2": st.floats(0, 2e-5), "slip_accel_sigma_s2": st.sampled_from([0.0, 1e-5]),
-    "slip_sigma": st.sampled_from([0.0, 1e-3]), "wear_per_run": st.floats(0, 1e-3),
+    "slip_sigma": st.sampled_from([0.0, 1e-3]), "wear_per_m": st.floats(0, 1e-3),
+    "scale_error": st.floats(-6e-3, 6e-3), "scale_sigma": st.floats(0, 2e-3),
     "diameter_mismatch": st.floats(-5e-3, 5e-3), "diameter_mismatch_sigma": st.floats(0, 1e-3),
     "wheelbase_error_mm": st.floats(-3, 3), "pulse_quantization": st.booleans(),
 })
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(models=st.lists(st.tuples(_errors, st.integers(0, 2**32 - 1), st.integers(0, 200)),
+@given(models=st.lists(st.tuples(_errors, st.integers(0, 2**32 - 1), st.floats(0, 200)),
                        min_size=2, max_size=4),
        name=st.sampled_from(MANEUVER_NAMES))
 def test_any_error_model_ends_each_run_where_the_scalar_robot_ends_it(models, name):
@@ -117,7 +119,7 @@ def test_any_error_model_ends_each_run_where_the_scalar_robot_ends_it(models, na
     assert_same_runs([_with(PAPER, **errors) for errors, _, _ in models],
                      [stream] * len(models), [seed for _, seed, _ in models],
                      [maneuver.start_pose] * len(models),
-                     run_index=[i for _, _, i in models])
+                     driven_m=[d for _, _, d in models])
 
 
 def test_one_fleet_mixes_maneuvers_profiles_and_start_poses():
@@ -126,7 +128,7 @@ def test_one_fleet_mixes_maneuvers_profiles_and_start_poses():
     profiles = [IDEAL, PAPER, _with(PAPER, slip_sigma=1e-3), IDEAL]
     starts = [(100.0, -50.0, D(10)), (0.0, 0.0, 0.0), (-30.0, 20.0, D(-5)), (0.0, 0.0, math.pi)]
     assert_same_runs(profiles, [streams[n] for n in names], [11, 12, 13, 14], starts,
-                     run_index=[0, 5, 9, 2])
+                     driven_m=[0.0, 5.0, 9.5, 2.0])
 
 
 def test_the_kernel_reads_the_same_numbers_from_a_stream_one_at_a_time_or_in_a_block():

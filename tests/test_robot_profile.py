@@ -20,7 +20,8 @@ def test_shipped_profiles_load_and_ideal_has_no_error_source():
     ideal, paper = load_profile("ideal"), load_profile("paper")
     assert ideal.errors.placement_sigma_mm == 0.0 and ideal.errors.slip_sigma == 0.0
     assert ideal.errors.pulse_quantization
-    assert paper.errors.slip_per_accel_s2 > 0.0 and paper.errors.diameter_mismatch_sigma > 0.0
+    assert paper.errors.slip_accel_sigma_s2 > 0.0 and paper.errors.diameter_mismatch_sigma > 0.0
+    assert paper.errors.scale_error != 0.0 and paper.errors.scale_sigma > 0.0
     assert ideal.timing.control_period_s == 0.01 and ideal.timing.sonar_period_s == 0.005
     assert (ideal.motion.speed_min_mm_s, ideal.motion.speed_max_mm_s) == (200.0, 1000.0)
 
@@ -54,9 +55,10 @@ def test_unknown_profile_name_lists_the_known_ones():
 def test_error_model_only_keeps_one_source():
     paper = load_profile("paper").errors
     slip = paper.only("slip")
-    assert slip.slip_per_accel_s2 == paper.slip_per_accel_s2 > 0.0
+    assert slip.slip_accel_sigma_s2 == paper.slip_accel_sigma_s2 > 0.0
     assert slip.placement_sigma_mm == 0.0 and slip.diameter_mismatch_sigma == 0.0
-    assert slip.wear_per_run == 0.0 and slip.diameter_mismatch == 0.0
+    assert slip.wear_per_m == 0.0 and slip.diameter_mismatch == 0.0
+    assert slip.scale_error == 0.0 and slip.scale_sigma == 0.0
     diameter = paper.only("diameter")
     assert diameter.diameter_mismatch == paper.diameter_mismatch
     assert diameter.diameter_mismatch_sigma == paper.diameter_mismatch_sigma > 0.0
@@ -65,7 +67,7 @@ def test_error_model_only_keeps_one_source():
         paper.only("gravity")
 
 
-def test_wear_shrinks_the_wheels_with_the_run_index_down_to_the_worn_ring():
+def test_wear_shrinks_the_wheels_with_the_distance_rolled_down_to_the_worn_ring():
     import dataclasses
 
     import numpy as np
@@ -73,11 +75,11 @@ def test_wear_shrinks_the_wheels_with_the_run_index_down_to_the_worn_ring():
     from robot.plant import WEAR_LIMIT, Plant
 
     profile = load_profile("ideal")
-    worn = profile.with_errors(dataclasses.replace(profile.errors, wear_per_run=1e-4))
+    worn = profile.with_errors(dataclasses.replace(profile.errors, wear_per_m=1e-4))
     rng = np.random.default_rng(0)
-    assert Plant(worn, rng, (0, 0, 0), run_index=0).mm_per_pulse_left == 1.0
-    assert Plant(worn, rng, (0, 0, 0), run_index=100).mm_per_pulse_left == pytest.approx(0.99)
-    assert Plant(worn, rng, (0, 0, 0), run_index=10**6).mm_per_pulse_left == pytest.approx(
+    assert Plant(worn, rng, (0, 0, 0), driven_m=0.0).mm_per_pulse_left == 1.0
+    assert Plant(worn, rng, (0, 0, 0), driven_m=100.0).mm_per_pulse_left == pytest.approx(0.99)
+    assert Plant(worn, rng, (0, 0, 0), driven_m=1e6).mm_per_pulse_left == pytest.approx(
         1.0 - WEAR_LIMIT)
 
 

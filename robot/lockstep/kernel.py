@@ -48,6 +48,8 @@ class Outcome:
     failed: np.ndarray
     failed_flags: np.ndarray
     telemetry: dict[int, np.ndarray]
+    true_start: np.ndarray | None = None
+    """(N, 3): where each body was truly put down (the placement error's draw)."""
 
 
 class Lockstep:
@@ -59,7 +61,7 @@ class Lockstep:
     - ``rngs``: one Generator per robot, its only source of randomness, read in the order
       a ``SimRobot`` reads it.
     - ``start_poses`` (N, 3): where each robot is put down (x_mm, y_mm, theta_rad);
-      ``run_index`` (N,): runs it drove before (wheel wear).
+      ``driven_m`` (N,): metres its wheels rolled before (wheel wear).
     - ``issue_ahead``: how many slow commands the master keeps waiting beyond a robot's FIFO
       (``protocol.dispatch.OUTBOX_HIGH_WATER``); a stream with more slow commands between
       two fast ones than the FIFO and that hold is not covered.
@@ -69,20 +71,21 @@ class Lockstep:
 
     def __init__(self, profiles: Sequence[RobotProfile], programs: Sequence[Program],
                  rngs: Sequence[np.random.Generator], start_poses: np.ndarray,
-                 run_index: np.ndarray, *, max_s: float = 120.0, issue_ahead: int = 256,
+                 driven_m: np.ndarray, *, max_s: float = 120.0, issue_ahead: int = 256,
                  telemetry: Sequence[int] = (), rest_row_period_s: float = 1.0) -> None:
         n = len(profiles)
-        if not (len(programs) == len(rngs) == len(start_poses) == len(run_index) == n):
-            raise ValueError("one profile, program, rng, start pose and run index per robot")
+        if not (len(programs) == len(rngs) == len(start_poses) == len(driven_m) == n):
+            raise ValueError("one profile, program, rng, start pose and distance driven per robot")
         start_poses = np.asarray(start_poses, np.float64).reshape(n, 3)
         fleet = Fleet(profiles)
         self.params = ExecutiveParams.of(fleet)
         self.tables = t = FleetTables.of(programs)
         _check_phases(programs, self.params.capacity, issue_ahead)
         draws = initial_draws(rngs)
-        self.plant = BatchPlant(fleet, rngs, placed_poses(fleet, start_poses, draws),
-                                draws[:, 3], np.asarray(run_index, np.int64),
-                                self.params.period_s)
+        self.true_start = placed_poses(fleet, start_poses, draws)
+        self.plant = BatchPlant(fleet, rngs, self.true_start.copy(),
+                                draws[:, 3], np.asarray(driven_m, np.float64),
+                                self.params.period_s, draws[:, 4])
         self.executive = ex = BatchExecutive(self.params, t, start_poses,
                                              targets=bool(len(telemetry)))
         sets = t.sets_start
@@ -207,7 +210,7 @@ class Lockstep:
         end = np.where(self.live[:, None], now, self._end)
         return Outcome(true_end=end[:, :3], estimated_end=end[:, 3:6], time_s=end[:, 6],
                        failed=self.failed.copy(), failed_flags=self._failed_flags.copy(),
-                       telemetry=self._trace.tables())
+                       telemetry=self._trace.tables(), true_start=self.true_start.copy())
 
 
 def _check_phases(programs: Sequence[Program], capacity: np.ndarray, issue_ahead: int

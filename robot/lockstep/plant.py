@@ -5,7 +5,7 @@ scalar one; a change to the error model is made in both, and the equality tests
 (tests/test_lockstep_equal.py) fail until the two agree again.
 
 Random draws come from each robot's own Generator in the scalar plant's order: three
-placement normals and the diameter-mismatch normal when the body is made
+placement normals, the diameter-mismatch normal and the scale normal when the body is made
 (:func:`initial_draws`), then, per moving period, the half-normals of the random slips (left
 then right for the acceleration part, then left then right for the per-period part). numpy's
 Generator gives the same numbers drawn one at a time or in a block, so each robot's stream is
@@ -29,10 +29,10 @@ SLIP_BLOCK = 256
 
 
 def initial_draws(rngs: Sequence[np.random.Generator]) -> np.ndarray:
-    """(N, 4): each robot's placement normals (x, y, heading) and its diameter-mismatch
-    normal, the first four numbers of its stream (``robot.sim.placed_pose``, then
-    ``robot.plant.Plant``)."""
-    return np.array([rng.standard_normal(4) for rng in rngs]).reshape(len(rngs), 4)
+    """(N, 5): each robot's placement normals (x, y, heading), its diameter-mismatch normal
+    and its scale normal, the first five numbers of its stream (``robot.sim.placed_pose``,
+    then ``robot.plant.Plant``)."""
+    return np.array([rng.standard_normal(5) for rng in rngs]).reshape(len(rngs), 5)
 
 
 def placed_poses(fleet: Fleet, start_poses: np.ndarray, draws: np.ndarray) -> np.ndarray:
@@ -49,13 +49,15 @@ class BatchPlant:
     (2, N): each wheel's true travel over the last period (mm), left then right."""
 
     def __init__(self, fleet: Fleet, rngs: Sequence[np.random.Generator],
-                 true_poses: np.ndarray, mismatch_draws: np.ndarray, run_index: np.ndarray,
-                 period_s: float) -> None:
+                 true_poses: np.ndarray, mismatch_draws: np.ndarray, driven_m: np.ndarray,
+                 period_s: float, scale_draws: np.ndarray | None = None) -> None:
         n = len(fleet.which)
         col = fleet.column
-        wear = col(lambda p: p.errors.wear_per_run)
-        scaled = wear * run_index.astype(np.float64)
-        worn = 1.0 - py_min(scaled, WEAR_LIMIT)
+        wear = col(lambda p: p.errors.wear_per_m)
+        scaled = wear * driven_m.astype(np.float64)
+        draws = np.zeros(n) if scale_draws is None else scale_draws
+        scale = col(lambda p: p.errors.scale_error) + col(lambda p: p.errors.scale_sigma) * draws
+        worn = (1.0 + scale) * (1.0 - py_min(scaled, WEAR_LIMIT))
         mismatch = (col(lambda p: p.errors.diameter_mismatch)
                     + col(lambda p: p.errors.diameter_mismatch_sigma) * mismatch_draws)
         self.diameter_mismatch = mismatch
@@ -96,6 +98,9 @@ class BatchPlant:
         [0, 1]) is the same 0 mm, so only the random draws need the moving mask."""
         assert self._slips is not None
         accel = np.abs(cmd - self._last) / self.period_s
+        braking = np.abs(cmd) < np.abs(self._last)  # the body slides on: travel gained
+        if braking.any():
+            accel = np.where(braking, -accel, accel)
         slip = accel * self._per_accel
         if len(self._noise.rows):
             slipping = self._slips & (pulses != 0.0).any(axis=0)
