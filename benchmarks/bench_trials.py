@@ -8,7 +8,7 @@
    least 10 times faster than the pool, under 2 s.
 2. Unless --skip-cli: `workbench trial lane-change --n 30 --save X.rrd` and `workbench trial
    all --n 30` end to end on each engine (a fresh interpreter, as a user runs it).
-3. With --fit: `python -m trials.calibrate` on each engine (the same fit; target: at least 10
+3. With --fit: `workbench profile fit` on each engine (the same fit; target: at least 10
    times faster), wall seconds and the CPU seconds of it and its workers.
 
 Each figure is one measurement; the load average is printed (the machine is shared).
@@ -98,7 +98,8 @@ def main() -> int:
                 print(f"workbench {label}: scalar {walls['scalar']:.2f} s, batch "
                       f"{walls['batch']:.2f} s wall")
     if args.fit:
-        fits = {engine: run(["-m", "trials.calibrate", "--engine", engine])
+        fits = {engine: run(["-c", "from workbench.cli import main; main()", "profile", "fit",
+                             "--held-out", "", "--engine", engine])
                 for engine in ("scalar", "auto")}
         (s_wall, s_cpu, s_out), (a_wall, a_cpu, a_out) = fits["scalar"], fits["auto"]
 
@@ -106,7 +107,7 @@ def main() -> int:
             return [line for line in out.splitlines()
                     if not line.startswith(("# objective", "method = "))]
 
-        print(f"python -m trials.calibrate: scalar {s_wall:.1f} s wall ({s_cpu:.1f} s CPU), "
+        print(f"workbench profile fit: scalar {s_wall:.1f} s wall ({s_cpu:.1f} s CPU), "
               f"batch {a_wall:.1f} s wall ({a_cpu:.1f} s CPU): x{s_wall / a_wall:.1f} wall, "
               f"x{s_cpu / a_cpu:.1f} CPU; the same fit: {fitted(s_out) == fitted(a_out)}")
     print(f"load average {os.getloadavg()[0]:.2f} at end")

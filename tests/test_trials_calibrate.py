@@ -1,7 +1,10 @@
-"""The calibration: the committed paper profile is the documented fit, and the fit's two ways
-of scoring agree."""
+"""The calibration: the committed paper profile is the documented fit, fitted on its data
+seeds only, within the plausible ranges, with the paper's order of maneuvers not in its
+objective; and the fit's ways of scoring and searching agree."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
@@ -9,19 +12,24 @@ import pytest
 from robot.profile import load_profile
 from trials.batch import make_pool
 from trials.calibrate import (
-    FLOOR,
+    DATA_SEEDS,
+    HELD_OUT_SEEDS,
     MEASUREMENT_PARAMS,
     PARAMS,
     _values,
+    calibrate,
     cell_objective,
     evaluate,
     negligible,
     nelder_mead,
     run_errors,
+    score,
     values_of,
     with_values,
 )
-from trials.paper import cells, order_agrees
+from trials.paper import PAPER_TABLE2, order_agrees
+from trials.plausible import BOUNDS, outside
+from trials.stats import ERRORS
 
 
 @pytest.fixture(scope="module")
@@ -31,16 +39,78 @@ def pool():
 
 
 def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
-    score, summary = evaluate(load_profile("paper"), 30, 0, pool)
-    assert score == pytest.approx(3.8949, abs=1e-3)
-    assert sum(c["ok"] for c in cells(summary)) == 24
-    assert all(order_agrees(summary).values())
+    paper = load_profile("paper")
+    assert paper.fit is not None and paper.fit.data_seeds == DATA_SEEDS
+    assert cell_objective(run_errors(paper, 30, DATA_SEEDS, pool)) == pytest.approx(
+        6.0662, abs=1e-3)
+    held = score(evaluate(paper, 30, 0, pool)[1])  # seed 0: the reference trial, held out
+    assert held == {"x2": 20, "x1.25": 6, "order": 6}
+
+
+def test_the_data_seeds_and_the_held_out_seeds_are_disjoint_and_ten_or_more():
+    assert len(HELD_OUT_SEEDS) >= 10 and not set(DATA_SEEDS) & set(HELD_OUT_SEEDS)
+
+
+def test_the_fitted_values_lie_in_their_plausible_ranges_and_the_search_cannot_leave_them():
+    paper = load_profile("paper")
+    assert outside(values_of(paper)) == []
+    e = paper.errors
+    assert outside({"placement_sigma_mm": e.placement_sigma_mm,
+                    "placement_sigma_deg": e.placement_sigma_deg}) == []
+    wild = _values(np.full(len(PARAMS), 1e6), BOUNDS)
+    assert all(x == BOUNDS[p][1] for p, x in zip(PARAMS, wild, strict=True))
+    assert outside({"wear_per_m": 9.4e-5}) == ["wear_per_m = 9.4e-05 is outside 0 .. 4e-07"]
+
+
+def test_a_fit_reads_only_its_data_seeds_never_a_held_out_one(tmp_path, monkeypatch):
+    import trials.lockstep_runs
+    import trials.simrun
+
+    log = tmp_path / "seeds.txt"  # written by the forked workers too
+    real_rngs, real_rng = trials.lockstep_runs.run_rngs, trials.simrun.run_rng
+
+    def rngs(seed, maneuver, indexes, *spawn):
+        with log.open("a") as f:
+            f.write(f"{seed}\n")
+        return real_rngs(seed, maneuver, indexes, *spawn)
+
+    def rng(seed, maneuver, index):
+        with log.open("a") as f:
+            f.write(f"{seed}\n")
+        return real_rng(seed, maneuver, index)
+
+    monkeypatch.setattr(trials.lockstep_runs, "run_rngs", rngs)
+    monkeypatch.setattr(trials.simrun, "run_rng", rng)
+    _, _, summaries = calibrate(load_profile("paper"), n=3, seeds=(100, 101), starts=2,
+                                     rounds=1, params=("scale_error", "heading_sigma_deg"),
+                                     log=lambda _s: None)
+    read = {int(line) for line in log.read_text().split()}
+    assert read == {100, 101} and set(summaries) == {100, 101}
+    assert not read & set(HELD_OUT_SEEDS)
+
+
+def test_the_objective_has_no_order_term():
+    rng = np.random.default_rng(3)
+    errors = np.abs(rng.standard_normal((4, 10, 3)))  # maneuvers far out of the paper's order
+    mae, std = np.abs(errors).mean(axis=1), errors.std(axis=1, ddof=1)
+    paper = np.array([[[PAPER_TABLE2[m][e][k] for e in ERRORS]
+                       for m in ("straight", "left-turn", "u-turn", "lane-change")]
+                      for k in (0, 1)])
+    logs = np.log(np.stack((mae, std)) / paper).ravel()
+    excess = np.clip(np.abs(logs) - math.log(1.8), 0.0, 0.3)
+    assert cell_objective(errors) == pytest.approx(float((logs ** 2).sum()
+                                                         + 100 * (excess ** 2).sum()))
 
 
 def test_the_fast_objective_of_per_run_errors_equals_the_summary_objective(pool):
     prof = load_profile("paper")
-    assert cell_objective(run_errors(prof, 30, 0, pool)) == pytest.approx(
-        evaluate(prof, 30, 0, pool)[0], rel=1e-9)
+    assert cell_objective(run_errors(prof, 30, 5, pool)) == pytest.approx(
+        evaluate(prof, 30, 5, pool)[0], rel=1e-9)
+
+
+def test_the_order_of_the_maneuvers_is_reported_as_evidence(pool):
+    summary = evaluate(load_profile("paper"), 30, 2, pool)[1]
+    assert score(summary)["order"] == sum(order_agrees(summary).values())
 
 
 def test_nelder_mead_finds_the_minimum_of_a_bowl():
@@ -51,23 +121,23 @@ def test_nelder_mead_finds_the_minimum_of_a_bowl():
 
 def test_a_parameter_the_fit_drove_to_zero_is_named_so_the_refit_fixes_it_at_zero():
     profile = with_values(load_profile("paper"), {
-        "slip_accel_sigma_s2": 3e-17, "slip_per_accel_s2": 0.0, "slip_sigma": 0.008,
-        "heading_sigma_deg": 1e-9, "position_sigma_mm": 0.1})
+        "slip_accel_sigma_s2": 3e-17, "slip_per_accel_s2": 0.0, "slip_sigma": 0.0015,
+        "heading_sigma_deg": 0.03, "position_sigma_mm": 0.1})
     dropped = negligible(profile)
     assert "slip_accel_sigma_s2" in dropped and "slip_per_accel_s2" in dropped
-    assert "heading_sigma_deg" in dropped and "position_sigma_mm" not in dropped
-    assert "slip_sigma" not in dropped and "slip_accel_sigma_s2" in PARAMS
+    assert "slip_sigma" not in dropped and "position_sigma_mm" not in dropped
 
 
-def test_the_measurement_sigmas_are_fitted_in_their_own_table_with_a_floor_of_zero():
+def test_the_measurement_sigmas_are_fitted_in_their_own_table_above_zero():
     assert {"heading_sigma_deg", "position_sigma_mm"} <= set(PARAMS)
     fitted = with_values(load_profile("ideal"), {"heading_sigma_deg": 0.07,
-                                                 "slip_sigma": 0.005})
-    assert fitted.measurement.heading_sigma_deg == 0.07 and fitted.errors.slip_sigma == 0.005
+                                                 "slip_sigma": 0.001})
+    assert fitted.measurement.heading_sigma_deg == 0.07 and fitted.errors.slip_sigma == 0.001
     assert values_of(fitted)["heading_sigma_deg"] == 0.07
-    assert FLOOR.get("heading_sigma_deg", 0.0) == 0.0 == FLOOR.get("position_sigma_mm", 0.0)
-    v = _values(np.array([-1.0 if p in MEASUREMENT_PARAMS else 1.0 for p in PARAMS]), FLOOR)
-    assert all(x > 0 for p, x in zip(PARAMS, v, strict=True) if p in MEASUREMENT_PARAMS)
+    v = _values(np.array([-1e-6 if p in MEASUREMENT_PARAMS else 1.0 for p in PARAMS]),
+                BOUNDS)
+    assert all(x == BOUNDS[p][0] > 0 for p, x in zip(PARAMS, v, strict=True)
+               if p in MEASUREMENT_PARAMS)
 
 
 def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
@@ -77,10 +147,10 @@ def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
     rng = np.random.default_rng(4)
     base = rng.standard_normal((4, 6, 3)) * 0.3
     grads = rng.standard_normal((len(PARAMS), 4, 6, 3)) * 0.3
-    model = LinearModel(base, grads, np.zeros_like(base), FLOOR, PARAMS)
+    model = LinearModel(base, grads, np.zeros_like(base), BOUNDS, PARAMS)
 
     def one(z):
-        return cell_objective(base + np.tensordot(_values(z, FLOOR, PARAMS), grads, axes=1))
+        return cell_objective(base + np.tensordot(_values(z, BOUNDS, PARAMS), grads, axes=1))
 
     starts = rng.uniform(-3.0, 3.0, (7, len(PARAMS)))
     for batch in (starts, starts[:2]):  # the two ways of evaluating a step
@@ -93,11 +163,12 @@ def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
 def test_the_fit_is_the_same_on_the_scalar_and_the_batch_engine():
     from trials.calibrate import fit
 
-    params = ("wear_per_run", "diameter_mismatch", "heading_sigma_deg")
-    kw = {"n": 3, "starts": 2, "rounds": 1, "params": params, "log": lambda _s: None}
+    params = ("scale_error", "diameter_mismatch", "heading_sigma_deg")
+    kw = {"n": 3, "seeds": (100,), "starts": 2, "rounds": 1, "params": params,
+          "log": lambda _s: None}
     scalar, s_value, _ = fit(load_profile("paper"), engine="scalar", **kw)
     batch, b_value, _ = fit(load_profile("paper"), engine="batch", **kw)
     a, b = values_of(scalar), values_of(batch)
     assert set(a) == set(b) and all(a[p] == pytest.approx(b[p], rel=1e-9, abs=1e-15) for p in a)
     assert b_value == pytest.approx(s_value, rel=1e-9)
-    assert a["wear_per_run"] != 0.0  # it fitted something
+    assert a["scale_error"] != 0.0  # it fitted something

@@ -60,12 +60,12 @@ def test_a_trial_prints_the_table_and_says_where_the_reports_are(tmp_path):
     md = (tmp_path / "trial-lane-change.md").read_text()
     assert "Ablation" in md and "| diameter |" in md and "1.8 " in md
     assert "Regenerate with: `workbench trial lane-change --n 4 --seed 0`" in md
-    assert "**in-sample**: the profile `paper` was fitted to paper Table 2 on data seed 0" in md
+    assert "**held out**: the profile `paper` was fitted to paper Table 2 on data seeds 100" in md
     assert (tmp_path / "trial-lane-change-endpoints.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     import re  # the terminal ends with the verdict
 
-    assert re.fullmatch(r"\d of 6 cells within x2, \d within x1\.25 \(in-sample: the profile "
-                        r"was fitted to these runs\)", out.splitlines()[-1])
+    assert re.fullmatch(r"\d of 6 cells within x2, \d within x1\.25 \(held out: .*\)",
+                        out.splitlines()[-1])
     assert "warning" not in done.stderr  # 4 runs: the wear model holds the robot steady
 
 
@@ -73,18 +73,28 @@ def test_more_runs_than_the_wear_model_holds_steady_warn_before_the_runs(tmp_pat
     from typer.testing import CliRunner
 
     import workbench.cli_trial  # noqa: F401  (registers `trial`)
+    from robot.profile import PROFILE_DIR, load_profile
+    from trials.wearplan import trial_forecast
     from workbench.cli import app
 
-    done = CliRunner().invoke(app, ["trial", "straight", "--n", "55", "--seed", "1", "--json",
-                                    "--no-ablation", "--out", str(tmp_path)])
+    text = (PROFILE_DIR / "paper.toml").read_text()
+    soft = tmp_path / "soft.toml"  # rings that wear 500 times faster than the paper's
+    soft.write_text(text.replace("wear_per_m = 4e-07 ", "wear_per_m = 2e-04 "))
+    f = trial_forecast(load_profile(soft), ("straight",), 60)
+    assert not f.steady and f.steady_runs is not None and f.steady_runs < 60
+    done = CliRunner().invoke(app, ["trial", "straight", "--n", "60", "--seed", "1", "--json",
+                                    "--no-ablation", "--out", str(tmp_path), "--profile",
+                                    str(soft)])
     assert done.exit_code == 0, done.stderr
     first = done.stderr.splitlines()[0]
-    assert first.startswith("workbench: warning: --n 55: the wheels of profile 'paper' lose "
-                            "0.51% of their mm per pulse from the first run to the last")
-    assert "holds steady (up to 54 runs per maneuver)" in first
-    assert json.loads(done.stdout)["straight"]["n"] == 55  # it warns, and runs
+    assert first.startswith(f"workbench: warning: --n 60: the wheels of profile 'paper' lose "
+                            f"{100 * f.change:.2f}% of their mm per pulse from the first run "
+                            "to the last (wear_per_m 0.0002)")
+    assert f"holds steady (up to {f.steady_runs} runs per maneuver)" in first
+    assert json.loads(done.stdout)["straight"]["n"] == 60  # it warns, and runs
     md = (tmp_path / "trial-straight.md").read_text()
-    assert "more than the 0.5% within which it holds steady (up to 54 runs)" in md
+    assert (f"more than the 0.5% within which it holds steady (up to {f.steady_runs} runs of "
+            "each)") in md
     assert "**held out**" in md  # seed 1 was not the fit's
 
 

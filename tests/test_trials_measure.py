@@ -17,8 +17,12 @@ from trials.stats import runs_frame
 
 
 def _with_measurement(profile, position_sigma_mm, heading_sigma_deg):
-    return dataclasses.replace(profile, measurement=Measurement(position_sigma_mm,
-                                                                heading_sigma_deg))
+    """``profile`` with these reading errors and no placement error (the end pose is
+    measured from where the body was truly put down: with no placement, from the start)."""
+    unplaced = dataclasses.replace(profile.errors, placement_sigma_mm=0.0,
+                                   placement_sigma_deg=0.0)
+    return dataclasses.replace(profile, errors=unplaced,
+                               measurement=Measurement(position_sigma_mm, heading_sigma_deg))
 
 
 def test_the_measurement_changes_the_errors_but_not_where_the_robot_truly_stopped():

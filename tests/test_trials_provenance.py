@@ -15,7 +15,7 @@ from robot.errors import ProfileError
 from robot.plant import Plant
 from robot.profile import PROFILE_DIR, load_profile
 from robot.wear import STEADY_WEAR, WEAR_LIMIT, forecast, worn_fraction
-from trials.calibrate import fit_lines
+from trials.calibrate import fit_table
 from trials.provenance import (
     Invocation,
     command_line,
@@ -48,17 +48,18 @@ def test_a_serial_trial_repeats_its_robot_and_names_no_seed():
 
 def test_a_trial_on_the_fit_seed_is_in_sample_and_any_other_seed_held_out():
     paper = load_profile("paper")
-    assert paper.fit is not None and paper.fit.data_seeds == (0,)
+    assert paper.fit is not None and paper.fit.data_seeds == (100, 101, 102, 103)
     assert paper.fit.runs_per_maneuver == 30 and paper.fit.target == "paper Table 2"
-    text, sample = fit_statement(paper, 0, 30)
+    text, sample = fit_statement(paper, 100, 30)
     assert sample == "in-sample" and "fit's own residuals" in text
-    assert fit_statement(paper, 0, 100)[1] == "in-sample in part"
-    assert fit_statement(paper, 1, 30)[1] == "held out"
-    assert fit_statement(paper, 0, 30, open_floor=False)[1] == "held out"
+    assert fit_statement(paper, 101, 100)[1] == "in-sample in part"
+    assert fit_statement(paper, 0, 30)[1] == "held out"
+    assert fit_statement(paper, 100, 30, open_floor=False)[1] == "held out"
     text, sample = fit_statement(load_profile("ideal"), 0, 30)
     assert sample is None and "no `[fit]` table" in text
-    rec = simulated_record(paper, "paper", 0, 30)
+    rec = simulated_record(paper, "paper", 102, 30)
     assert rec.sample_note.startswith("in-sample:") and "robot/profiles/paper.toml" in rec.profile
+    assert simulated_record(paper, "paper", 0, 30).sample_note.startswith("held out")
 
 
 @pytest.mark.parametrize(("fit", "message"), [
@@ -79,27 +80,30 @@ def test_a_bad_fit_table_names_the_file_and_the_key(tmp_path, fit, message):
 
 
 def test_the_calibration_prints_a_fit_table_the_profile_reads(tmp_path):
-    table = tomllib.loads(fit_lines(4, 30, ["--fit-seed", "2"]))["fit"]
-    assert table == {"target": "paper Table 2", "data_seeds": [4], "runs_per_maneuver": 30,
-                     "method": "python -m trials.calibrate --fit-seed 2"}
+    table = tomllib.loads(fit_table((4, 7), 30, "workbench profile fit --fit-seed 2"))["fit"]
+    assert table == {"target": "paper Table 2", "data_seeds": [4, 7], "runs_per_maneuver": 30,
+                     "method": "workbench profile fit --fit-seed 2"}
 
 
 def test_the_wear_forecast_is_the_change_of_the_plant_itself():
     paper = load_profile("paper")
+    worn = dataclasses.replace(paper.errors, wear_per_m=2e-5, diameter_mismatch=0.0,
+                               diameter_mismatch_sigma=0.0, scale_error=0.0, scale_sigma=0.0)
+    body = paper.with_errors(worn)
     rng = np.random.default_rng(0)
-    still = dataclasses.replace(paper.errors, diameter_mismatch=0.0,
-                                diameter_mismatch_sigma=0.0)
-    body = paper.with_errors(still)
+    run_m = [0.5, 2.5, 1.0, 4.0]  # metres per run of each maneuver, in trial order
     for n in (1, 30, 300):
-        first = Plant(body, rng, (0, 0, 0), run_index=0).mm_per_pulse_left
-        last = Plant(body, rng, (0, 0, 0), run_index=n - 1).mm_per_pulse_left
-        assert forecast(paper.errors, n).change == pytest.approx(first - last)
-    f = forecast(paper.errors, 30)
-    assert f.steady and f.steady_runs == 54 and not f.capped
-    assert forecast(paper.errors, 54).steady and not forecast(paper.errors, 55).steady
-    assert forecast(paper.errors, 55).change > STEADY_WEAR
-    assert forecast(paper.errors, 3000).capped
-    assert forecast(paper.errors, 3000).change == pytest.approx(WEAR_LIMIT)
-    none = forecast(load_profile("ideal").errors, 10_000)
+        last_start = (n - 1) * sum(run_m) + sum(run_m[:-1])  # before the last run
+        first = Plant(body, rng, (0, 0, 0), driven_m=0.0).mm_per_pulse_left
+        last = Plant(body, rng, (0, 0, 0), driven_m=last_start).mm_per_pulse_left
+        assert forecast(worn, n, run_m).change == pytest.approx(first - last)
+    f = forecast(worn, 30, run_m)
+    assert not f.capped and f.steady_runs is not None
+    k = f.steady_runs
+    assert forecast(worn, k, run_m).steady and not forecast(worn, k + 1, run_m).steady
+    assert forecast(worn, k + 1, run_m).change > STEADY_WEAR
+    assert forecast(worn, 3000, run_m).capped
+    assert forecast(worn, 3000, run_m).change == pytest.approx(WEAR_LIMIT)
+    none = forecast(load_profile("ideal").errors, 10_000, run_m)
     assert none.steady and none.steady_runs is None and none.change == 0.0
-    assert worn_fraction(paper.errors, 10**9) == WEAR_LIMIT
+    assert worn_fraction(worn, 10**9) == WEAR_LIMIT

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from robot.profile import ErrorModel, Measurement, RobotProfile
@@ -26,21 +26,23 @@ def ablation_label(source: str, maneuver: str) -> str:
 
 def draws_nothing(errors: ErrorModel) -> bool:
     """True when runs under ``errors`` are all the same: no placement error, no random slip,
-    no run-to-run diameter mismatch and no wear (the run index does not matter), so one run
-    stands for every run."""
+    no run-to-run diameter mismatch and no wear (the distance driven before does not matter),
+    so one run stands for every run."""
     return (errors.placement_sigma_mm == 0 and errors.placement_sigma_deg == 0
             and errors.slip_sigma == 0 and errors.slip_accel_sigma_s2 == 0
-            and errors.diameter_mismatch_sigma == 0 and errors.wear_per_run == 0)
+            and errors.diameter_mismatch_sigma == 0 and errors.wear_per_m == 0
+            and errors.scale_sigma == 0)
 
 
-def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int
-                  ) -> list[Job]:
+def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed: int,
+                  driven: Mapping[str, tuple[float, float]] | None = None) -> list[Job]:
     """One job per (error source, maneuver): ``profile`` with only that source on, the same
     seeds and run indexes as the full trial, the end pose measured exactly (the row
     ``measurement``: no robot error source, the profile's reading errors, which are the same
     draws as in the full trial). A source whose runs are all alike
     (:func:`draws_nothing`: wheelbase, whole pulses, a fixed diameter mismatch) gets one run; see
-    :func:`expand`."""
+    :func:`expand`. ``driven``: maneuver -> (metres before run 0, metres per run), the full
+    trial's (``trials.wearplan.trial_driven``), so the wear row wears as the trial did."""
     jobs = []
     exact = Measurement(0.0, 0.0)
     for src in SOURCES:
@@ -50,7 +52,9 @@ def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
             only = dataclasses.replace(profile, errors=profile.errors.only(src),
                                        measurement=exact)
         count = 1 if draws_nothing(only.errors) and only.measurement == exact else n
-        jobs += [Job(ablation_label(src, name), only, name, count, seed) for name in maneuvers]
+        jobs += [Job(ablation_label(src, name), only, name, count, seed,
+                     driven_m=(driven or {}).get(name, (0.0, 0.0))[0],
+                     run_m=(driven or {}).get(name, (0.0, 0.0))[1]) for name in maneuvers]
     return jobs
 
 

@@ -45,13 +45,19 @@ class Job:
     record_first: int = 0
     obstacles: Obstacles | None = None  # what the sonar sees, in the maneuver's frame
     max_s: float = MAX_RUN_S  # simulated seconds a run may wait for rest before it fails
+    driven_m: float = 0.0  # metres the robot's wheels rolled before run 0 (wear)
+    run_m: float = 0.0  # metres they roll in each run: run i starts at driven_m + i * run_m
+
+    def driven_before(self, i: int) -> float:
+        """Metres the wheels rolled before run ``i`` of this job (``robot.wear``)."""
+        return self.driven_m + i * self.run_m
 
 
 def _run_chunk(job: Job, start: int, stop: int) -> list[tuple[str, list[RunResult]]]:
     maneuver = load_maneuver(job.maneuver)
     return [(job.label, [run_sim(job.profile, maneuver, job.seed, i,
                                  record=i < job.record_first, obstacles=job.obstacles,
-                                 max_s=job.max_s)
+                                 max_s=job.max_s, driven_m=job.driven_before(i))
                          for i in range(start, stop)])]
 
 

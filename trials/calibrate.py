@@ -1,56 +1,56 @@
-"""Fit the paper profile's error sources to Table 2: ``python -m trials.calibrate``.
+"""Fit the paper profile's error sources to Table 2 (``workbench profile fit``).
 
-Parameters: the nine numeric error sources of ``[errors]`` (placement position and heading
-sigmas, slip per acceleration, random slip per acceleration, random slip per period, wear per
-run, diameter mismatch and its run-to-run sigma, wheelbase error) and the two reading errors
-of ``[measurement]`` (the end pose measured by hand: position and heading sigmas; not robot
-errors); pulse quantization stays on. Magnitudes are kept >= 0 (placement at least
-:data:`FLOOR`, the measurement sigmas at least 0); diameter mismatch and wheelbase error are
-signed. Sources the fit drives to zero are fixed at exactly 0 and the others fitted again,
-until none is driven to zero (:func:`calibrate`).
+Parameters (:data:`PARAMS`): the robot's error sources of ``[errors]`` that act on the
+measured errors (slip per acceleration, its random part, random slip per period, wear per
+metre, the rolling-radius scale error, the diameter mismatch and its run-to-run part, the
+wheelbase error) and the two reading errors of ``[measurement]`` (not robot errors); pulse
+quantization stays on, and placement is not fitted: under the measurement protocol (the end
+pose measured from marks at where the robot was truly put down, ``trials.measure``) it does
+not enter the measured errors. Every parameter is bounded to the range a robot like the
+paper's could have (:data:`BOUNDS`, argued in ``trials.plausible``).
 
-Objective, for 30 runs of each maneuver with seed 0 (the reference trial, so the numbers are
-those of the committed reports): the sum over the 24 cells of Table 2 of log(ours / paper)^2,
-ours being the mean absolute error beside the paper's mean and the sample standard deviation
-beside its sigma (trials/paper.py), plus OUT_WEIGHT times the squared excess of each cell's
-|log ratio| over log 1.8 (capped, :data:`OUT_CAP`), plus ORDER_WEIGHT for every pair of
-maneuvers out of the paper's order (by a 1% margin) in each of the six columns. Method: see
-:func:`fit` (per-run sensitivities on common random numbers, a linear model of every run's
-errors, multi-start Nelder-Mead on the model, then simulate-and-correct rounds). Prints the
-values as TOML lines for ``[errors]`` and ``[measurement]`` of ``robot/profiles/paper.toml``,
-its ``[fit]`` table (the data seed and runs the values were fitted to, read by the trial
-reports) and the 24 cells.
+Objective, over the runs of the data seeds (:data:`DATA_SEEDS`, ``runs`` of each maneuver on
+each, pooled; the held-out seeds :data:`HELD_OUT_SEEDS` are never run by the fit): the sum
+over the 24 cells of Table 2 of log(ours / paper)^2, ours being the mean absolute error beside
+the paper's mean and the sample standard deviation beside its sigma (trials/paper.py), plus
+OUT_WEIGHT times the squared excess of each cell's |log ratio| over log 1.8 (capped,
+:data:`OUT_CAP`). The paper's order of the maneuvers is not in it: the order is evidence.
+Method: see :func:`fit` (per-run sensitivities on common random numbers, a linear model of
+every run's errors, multi-start Nelder-Mead on the model, then simulate-and-correct rounds).
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
-import sys
-import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from robot.profile import ErrorModel, Measurement, RobotProfile, load_profile
+from robot.profile import ErrorModel, Measurement, RobotProfile
 from trials.batch import Job, make_pool, run_jobs
 from trials.maneuvers import MANEUVER_NAMES
 from trials.neldermead import nelder_mead_many
 from trials.paper import PAPER_ORDER, PAPER_TABLE2, cells
+from trials.plausible import BOUNDS
 from trials.stats import ERRORS, runs_frame, summarize
+from trials.wearplan import trial_driven
 
-PARAMS: tuple[str, ...] = ("placement_sigma_mm", "placement_sigma_deg", "slip_per_accel_s2",
-                           "slip_accel_sigma_s2", "slip_sigma", "wear_per_run",
-                           "diameter_mismatch", "diameter_mismatch_sigma",
-                           "wheelbase_error_mm", "position_sigma_mm", "heading_sigma_deg")
+PARAMS: tuple[str, ...] = ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma",
+                           "wear_per_m", "scale_error", "scale_sigma", "diameter_mismatch",
+                           "diameter_mismatch_sigma", "wheelbase_error_mm",
+                           "position_sigma_mm", "heading_sigma_deg")
 MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg")
 """The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``)."""
-SIGNED = ("diameter_mismatch", "wheelbase_error_mm")
+SIGNED = ("scale_error", "diameter_mismatch", "wheelbase_error_mm")
+
+DATA_SEEDS: tuple[int, ...] = (100, 101, 102, 103)
+"""The trial seeds whose simulated runs the fit compares with Table 2."""
+HELD_OUT_SEEDS: tuple[int, ...] = tuple(range(12))
+"""The trial seeds the fit never runs, on which the fitted profile is judged (seed 0 is the
+reference trial's)."""
 
 
 def order_penalty(summary: dict[str, Any], margin: float = 1.0) -> int:
@@ -65,16 +65,34 @@ def order_penalty(summary: dict[str, Any], margin: float = 1.0) -> int:
     return bad
 
 
+def trial_jobs(profile: RobotProfile, n: int, seed: int, label: str = "") -> list[Job]:
+    """The jobs of ``workbench trial all --n n --seed seed``: the four maneuvers in turn on
+    one robot (its wheels wear on from one maneuver to the next, ``trials.wearplan``)."""
+    driven = trial_driven(profile, MANEUVER_NAMES, n)
+    return [Job(f"{label}{name}", profile, name, n, seed, driven_m=driven[name][0],
+                run_m=driven[name][1]) for name in MANEUVER_NAMES]
+
+
 def evaluate(profile: RobotProfile, n: int = 30, seed: int = 0,
              pool: ProcessPoolExecutor | None = None, engine: str = "auto"
              ) -> tuple[float, dict[str, Any]]:
-    """(objective, summary) of the four maneuvers on ``profile``."""
-    jobs = [Job(name, profile, name, n, seed) for name in MANEUVER_NAMES]
-    results = run_jobs(jobs, pool=pool, engine=engine)
+    """(objective, summary) of the four maneuvers on ``profile``: the trial of ``seed``."""
+    results = run_jobs(trial_jobs(profile, n, seed), pool=pool, engine=engine)
     frame = runs_frame([r for name in MANEUVER_NAMES for r in results[name]])
     summary = summarize(frame, MANEUVER_NAMES)
     logs = np.array([math.log(max(c["ours"], 1e-12) / c["paper"]) for c in cells(summary)])
-    return _log_score(logs) + ORDER_WEIGHT * order_penalty(summary, ORDER_MARGIN), summary
+    return _log_score(logs), summary
+
+
+def score(summary: dict[str, Any]) -> dict[str, int]:
+    """What a trial reaches: cells within x2 (``x2``) and x1.25 (``x1.25``) of 24, and the
+    columns (of 6) in which the four maneuvers are in the paper's order (``order``)."""
+    from trials.paper import order_agrees, within
+
+    rows = cells(summary)
+    ratios = np.array([c["ratio"] for c in rows])
+    return {"x2": int(within(ratios, 2.0).sum()), "x1.25": int(within(ratios, 1.25).sum()),
+            "order": sum(order_agrees(summary).values())}
 
 
 def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
@@ -113,10 +131,11 @@ def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, i
 
 
 STEP: dict[str, float] = {
-    "placement_sigma_mm": 0.5, "placement_sigma_deg": 0.1, "slip_per_accel_s2": 2e-6,
-    "slip_accel_sigma_s2": 1e-5, "slip_sigma": 1e-3, "wear_per_run": 1e-4,
-    "diameter_mismatch": 1e-3, "diameter_mismatch_sigma": 1e-4,
-    "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.5, "heading_sigma_deg": 0.1,
+    "slip_per_accel_s2": 2e-6, "slip_accel_sigma_s2": 2e-6, "slip_sigma": 1e-3,
+    "wear_per_m": 2e-7, "scale_error": 1e-3, "scale_sigma": 5e-4,
+    "diameter_mismatch": 1e-3,
+    "diameter_mismatch_sigma": 1e-4, "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.2,
+    "heading_sigma_deg": 0.1,
 }
 """The value of each parameter at which its sensitivity is measured."""
 
@@ -149,24 +168,31 @@ def all_off(profile: RobotProfile) -> RobotProfile:
                                measurement=Measurement(0.0, 0.0))
 
 
-def run_errors(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExecutor | None,
+Seeds = int | Sequence[int]
+"""One trial seed, or several whose runs are pooled (run after run, seed after seed)."""
+
+
+def run_errors(profile: RobotProfile, n: int, seeds: Seeds, pool: ProcessPoolExecutor | None,
                engine: str = "auto") -> np.ndarray:
-    """Per-run errors, shape (4 maneuvers in Table 2 order, n runs, 3: x_e, y_e, theta_e)."""
-    return run_errors_of([profile], n, seed, pool, engine)[0]
+    """Per-run errors, shape (4 maneuvers in Table 2 order, n runs x seeds, 3: x_e, y_e,
+    theta_e): the trials of ``seeds`` (:func:`trial_jobs`), their runs pooled."""
+    return run_errors_of([profile], n, seeds, pool, engine)[0]
 
 
-def run_errors_of(profiles: Sequence[RobotProfile], n: int, seed: int,
+def run_errors_of(profiles: Sequence[RobotProfile], n: int, seeds: Seeds,
                   pool: ProcessPoolExecutor | None, engine: str = "auto") -> list[np.ndarray]:
     """:func:`run_errors` of several profiles, in one batch of runs (the lockstep kernel
     takes every profile's runs of a maneuver in one fleet)."""
-    jobs = [Job(f"{k}:{name}", profile, name, n, seed)
-            for k, profile in enumerate(profiles) for name in MANEUVER_NAMES]
+    seeds = (seeds,) if isinstance(seeds, int) else tuple(seeds)
+    jobs = [job for k, profile in enumerate(profiles) for s in seeds
+            for job in trial_jobs(profile, n, s, f"{k}:{s}:")]
     results = run_jobs(jobs, pool=pool, engine=engine)
-    return [np.array([[(r.x_e_cm, r.y_e_cm, r.theta_e_deg) for r in results[f"{k}:{name}"]]
-                      for name in MANEUVER_NAMES]) for k in range(len(profiles))]
+    return [np.array([[(r.x_e_cm, r.y_e_cm, r.theta_e_deg) for s in seeds
+                       for r in results[f"{k}:{s}:{name}"]] for name in MANEUVER_NAMES])
+            for k in range(len(profiles))]
 
 
-def sensitivities(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExecutor | None,
+def sensitivities(profile: RobotProfile, n: int, seed: Seeds, pool: ProcessPoolExecutor | None,
                   params: Sequence[str] = PARAMS, engine: str = "auto"
                   ) -> tuple[np.ndarray, np.ndarray]:
     """(baseline, gradients): the per-run errors with every source off (whole pulses on), and
@@ -189,7 +215,6 @@ def sensitivities(profile: RobotProfile, n: int, seed: int, pool: ProcessPoolExe
 
 _PAPER = np.array([[[PAPER_TABLE2[m][e][k] for e in ERRORS] for m in MANEUVER_NAMES]
                    for k in (0, 1)])  # (mean/std, maneuver, error)
-_RANK = [MANEUVER_NAMES.index(m) for m in PAPER_ORDER]
 
 
 OUT_WEIGHT = 100.0
@@ -210,25 +235,14 @@ def _log_score(logs: np.ndarray) -> float:
     return float((logs ** 2).sum() + OUT_WEIGHT * (excess ** 2).sum())
 
 
-ORDER_WEIGHT = 100.0
-"""Objective added per pair of maneuvers out of order: ten times what a cell 3 times off costs
-(log(3)^2 + OUT_WEIGHT * OUT_CAP^2 = 10.2), so the paper's order comes first."""
-ORDER_MARGIN = 1.01
-"""In the fit, a maneuver counts as in order only when its value exceeds the one before by 1%:
-the optimum otherwise sits exactly on a tie that the last digit can flip."""
-
-
 def cell_objective(errors: np.ndarray) -> float:
     """The fit's objective for per-run errors of shape (4, n, 3): sum of log(ours/paper)^2
-    over the 24 cells plus the order penalty (see the module docstring)."""
+    over the 24 cells plus the penalty of cells near the factor 2 (module docstring; the
+    paper's order of the maneuvers is not in it)."""
     mae = np.abs(errors).mean(axis=1)
     std = errors.std(axis=1, ddof=1)
     ours = np.stack((mae, std))
-    score = _log_score(np.log(np.maximum(ours, 1e-12) / _PAPER))
-    ranked = ours[:, _RANK, :]  # (2, 4 in the paper's order, 3)
-    bad = sum(int((ranked[:, i, :] * ORDER_MARGIN >= ranked[:, j, :]).sum())
-              for i in range(4) for j in range(i + 1, 4))
-    return score + ORDER_WEIGHT * bad
+    return _log_score(np.log(np.maximum(ours, 1e-12) / _PAPER))
 
 
 def cell_objectives(errors: np.ndarray) -> np.ndarray:
@@ -237,9 +251,6 @@ def cell_objectives(errors: np.ndarray) -> np.ndarray:
     return _objectives_by_run(np.ascontiguousarray(errors.transpose(2, 0, 1, 3)))
 
 
-_PAIRS = np.array([(_RANK[i], _RANK[j]) for i in range(4) for j in range(i + 1, 4)])
-"""Pairs of maneuvers (the earlier and the later in the paper's order; indexes in Table 2
-order) whose order the objective checks."""
 _LOG_MARGIN = math.log(OUT_MARGIN)
 
 
@@ -257,10 +268,7 @@ def _objectives_by_run(errors: np.ndarray) -> np.ndarray:
     excess = np.minimum(np.maximum(np.abs(logs) - _LOG_MARGIN, 0.0), OUT_CAP)  # clip
     np.multiply(logs, logs, out=logs)
     np.multiply(excess, excess, out=excess)
-    score = logs.sum(axis=1) + OUT_WEIGHT * excess.sum(axis=1)
-    earlier, later = ours[:, :, _PAIRS[:, 0], :], ours[:, :, _PAIRS[:, 1], :]
-    bad = np.count_nonzero(earlier * ORDER_MARGIN >= later, axis=(1, 2, 3))
-    return score + ORDER_WEIGHT * bad
+    return logs.sum(axis=1) + OUT_WEIGHT * excess.sum(axis=1)
 
 
 class LinearModel:
@@ -271,8 +279,9 @@ class LinearModel:
     every product the same bits), so a many-start search is the one-start search repeated."""
 
     def __init__(self, base: np.ndarray, grads: np.ndarray, correction: np.ndarray,
-                 floor: dict[str, float], params: Sequence[str]) -> None:
-        self.base, self.grads, self.floor, self.params = base + correction, grads, floor, params
+                 bounds: dict[str, tuple[float, float]], params: Sequence[str]) -> None:
+        self.base, self.grads, self.bounds, self.params = (base + correction, grads, bounds,
+                                                           params)
         self._fixed = np.ascontiguousarray(self.base.transpose(1, 0, 2))[:, None]
         n = base.shape[1]
         self._grads = np.ascontiguousarray(grads.transpose(0, 2, 1, 3)).reshape(len(params),
@@ -280,14 +289,14 @@ class LinearModel:
         self._shape = (n, base.shape[0], base.shape[2])
         self._steps = np.array([STEP[p] for p in params])
         self._signed = np.array([p in SIGNED for p in params])
-        self._floor = np.array([floor.get(p, 0.0) for p in params])
+        self._low = np.array([bounds[p][0] for p in params])
+        self._high = np.array([bounds[p][1] for p in params])
 
     def values(self, z: np.ndarray) -> np.ndarray:
         """:func:`_values` of each row of ``z`` (k, P)."""
         v = self._steps * z
-        magnitude = np.abs(v)
-        return np.where(self._signed, v, np.where(self._floor > magnitude, self._floor,
-                                                  magnitude))
+        v = np.where(self._signed, v, np.abs(v))
+        return np.minimum(np.maximum(v, self._low), self._high)
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         """Objective of each row of ``z`` (k, P); (k,)."""
@@ -324,31 +333,22 @@ def _search_one(model: LinearModel, candidates: list[np.ndarray],
                 pool: ProcessPoolExecutor | None = None) -> tuple[np.ndarray, float]:
     """:func:`_search_many` one start at a time, with the one-point objective (the scalar
     engine's way, as the fit was first written)."""
-    base, grads, floor, params = model.base, model.grads, model.floor, model.params
+    base, grads, bounds, params = model.base, model.grads, model.bounds, model.params
 
     def one(z: np.ndarray) -> float:
-        return cell_objective(base + np.tensordot(_values(z, floor, params), grads, axes=1))
+        return cell_objective(base + np.tensordot(_values(z, bounds, params), grads, axes=1))
 
     found = [nelder_mead(one, z, 0.5, 300, lambda _s: None) for z in candidates]
     z, _ = min(found, key=lambda t: t[1])
     return nelder_mead(one, z, 0.1, 400, lambda _s: None)
 
 
-FLOOR: dict[str, float] = {"placement_sigma_mm": 0.05, "placement_sigma_deg": 0.005}
-"""Lower bounds of the placement sigmas: a robot pushed against a start jig still stands off
-by about 0.05 mm and 0.005 degree. Table 2 itself bounds placement from above: the straight's
-y_e sigma of 0.013 cm, over 30 runs, is what the sideways placement and the heading placement
-times the 45 cm could at most have been, so a floor of 0.3 mm (a marked start and a square,
-the earlier choice) alone makes that cell 2.3 times the paper's. Without any floor the fit
-drives placement to zero, against the paper's first named cause."""
-
-
-def _values(z: np.ndarray, floor: dict[str, float], params: Sequence[str] = PARAMS
-            ) -> np.ndarray:
-    """Parameter values from the search vector (in units of STEP; magnitudes made >= 0 and at
-    least ``floor``)."""
+def _values(z: np.ndarray, bounds: dict[str, tuple[float, float]],
+            params: Sequence[str] = PARAMS) -> np.ndarray:
+    """Parameter values from the search vector (in units of STEP; magnitudes made >= 0; each
+    value held within its bounds, :data:`trials.plausible.BOUNDS`)."""
     v = np.array([STEP[p] for p in params]) * z
-    return np.array([x if p in SIGNED else max(abs(x), floor.get(p, 0.0))
+    return np.array([min(max(x if p in SIGNED else abs(x), bounds[p][0]), bounds[p][1])
                      for p, x in zip(params, v, strict=True)])
 
 
@@ -360,17 +360,18 @@ on any cell is then far below the printed digits); :func:`calibrate` fixes it at
 def negligible(profile: RobotProfile, params: Sequence[str] = PARAMS) -> tuple[str, ...]:
     """The parameters of ``params`` the fit drove to (nearly) zero (:data:`NEGLIGIBLE`)."""
     values = values_of(profile, params)
-    return tuple(p for p in params if abs(values[p]) < NEGLIGIBLE * STEP[p])
+    return tuple(p for p in params if abs(values[p]) < NEGLIGIBLE * STEP[p]
+                 and BOUNDS[p][0] <= 0.0)
 
 
 def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
-              **kw: Any) -> tuple[RobotProfile, float, dict[str, Any]]:
+              params: Sequence[str] = PARAMS, **kw: Any
+              ) -> tuple[RobotProfile, float, dict[int, dict[str, Any]]]:
     """Fit all of :data:`PARAMS`; while the fit drives some to (nearly) zero, fix those at
     exactly 0 and fit the others again. A source at zero is off: the plant draws nothing for
     it, so the other random slip gets other draws than with it on at 1e-16, and the last fit
     is tuned to the draws of the profile as it is written. Returns (fitted profile, objective,
-    summary) of the last fit; ``kw`` go to :func:`fit`."""
-    params = PARAMS
+    summaries) of the last fit; ``kw`` go to :func:`fit`."""
     while True:
         fitted, value, summary = fit(profile, params=params, log=log, **kw)
         dropped = negligible(fitted, params)
@@ -382,12 +383,16 @@ def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
         params = tuple(p for p in params if p not in dropped)
 
 
-def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
-        rounds: int = 3, fit_seed: int = 1, floor: dict[str, float] | None = None,
+def fit(profile: RobotProfile, *, n: int = 30, seeds: Sequence[int] = DATA_SEEDS,
+        starts: int = 60, rounds: int = 3, fit_seed: int = 1,
+        bounds: dict[str, tuple[float, float]] | None = None,
         params: Sequence[str] = PARAMS, log: Callable[[str], None] = print,
-        engine: str = "auto") -> tuple[RobotProfile, float, dict[str, Any]]:
-    """Fit ``params`` of ``profile``'s error sources and measurement, the other parameters of
-    :data:`PARAMS` at 0; returns (fitted profile, objective, summary).
+        engine: str = "auto", step: Callable[[], None] | None = None
+        ) -> tuple[RobotProfile, float, dict[int, dict[str, Any]]]:
+    """Fit ``params`` of ``profile``'s error sources and measurement to the runs of the
+    trials of ``seeds`` (``n`` runs of each maneuver on each, pooled), the other parameters
+    of :data:`PARAMS` at 0; returns (fitted profile, objective, summaries by data seed).
+    No other seed is run. ``step()`` is called after the sensitivities and after each round.
 
     1. Sensitivities: every run's errors are, to first order, the all-off baseline plus the
        sum of each parameter times its per-run gradient (:func:`sensitivities`); with
@@ -404,11 +409,14 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
     ``scalar`` runs the fit as it first ran: scalar robots on the pool, one trial set at a
     time, one start at a time. All three give the same fit (tests/test_trials_calibrate.py).
     """
-    floor = FLOOR if floor is None else floor
+    bounds = BOUNDS if bounds is None else bounds
+    seeds = tuple(seeds)
     pool = make_pool()
     try:
-        base, grads = sensitivities(profile, n, seed, pool, params, engine)
-        log(f"sensitivities measured ({len(params) + 1} trial sets)")
+        base, grads = sensitivities(profile, n, seeds, pool, params, engine)
+        log(f"sensitivities measured ({len(params) + 1} trial sets of {len(seeds)} seeds)")
+        if step:
+            step()
         start = with_values(profile, {p: 0.0 for p in PARAMS})
         rng = np.random.default_rng(fit_seed)
         correction = np.zeros_like(base)
@@ -420,20 +428,22 @@ def fit(profile: RobotProfile, *, n: int = 30, seed: int = 0, starts: int = 60,
         for rnd in range(rounds):
             candidates = ([] if best_z is None else [best_z]) + [
                 rng.uniform(-3.0, 3.0, len(params)) for _ in range(starts)]
-            z, value = search(LinearModel(base, grads, correction, floor, params), candidates,
-                              pool)
-            v = _values(z, floor, params)
+            z, value = search(LinearModel(base, grads, correction, bounds, params),
+                              candidates, pool)
+            v = _values(z, bounds, params)
             point = with_values(start, {p: float(x) for p, x in zip(params, v, strict=True)})
-            simulated = run_errors(point, n, seed, pool, engine)
+            simulated = run_errors(point, n, seeds, pool, engine)
             sim_value = cell_objective(simulated)
             log(f"round {rnd}: model {value:.4f}, simulated {sim_value:.4f}")
+            if step:
+                step()
             if sim_value < best_sim:
                 best_sim, best, best_z = sim_value, point, z
             correction = simulated - (base + np.tensordot(v, grads, axes=1))
-        final, summary = evaluate(best, n, seed, pool, engine)
+        summaries = {s: evaluate(best, n, s, pool, engine)[1] for s in seeds}
     finally:
         pool.shutdown()
-    return best, final, summary
+    return best, best_sim, summaries
 
 
 def format_values(profile: RobotProfile) -> str:
@@ -445,51 +455,36 @@ def format_values(profile: RobotProfile) -> str:
     return "\n".join(lines)
 
 
-def fit_lines(seed: int, n: int, argv: Sequence[str]) -> str:
+def with_fitted_values(text: str, profile: RobotProfile, fit_table: str) -> str:
+    """A profile's TOML ``text`` with the values of :data:`PARAMS` replaced by
+    ``profile``'s (each on its own ``key = value`` line, the comment after it kept) and its
+    ``[fit]`` table replaced by ``fit_table`` (or added at the end)."""
+    import re
+
+    values = values_of(profile)
+    for p in PARAMS:
+        pattern = re.compile(rf"^{p}\s*=[^#\n]*(#.*)?$", re.M)
+        line = f"{p} = {values[p]:.6g} ".ljust(COMMENT_COLUMN)
+
+        def new_line(m: re.Match[str], line: str = line) -> str:
+            return (line + (m.group(1) or "")).rstrip()
+
+        text, count = pattern.subn(new_line, text, count=1)
+        if not count:
+            raise ValueError(f"the profile has no line for {p}")
+    head = text.split("\n[fit]")[0].rstrip("\n")
+    gap = "\n" if head.rsplit("\n", 1)[-1].startswith("#") else "\n\n"
+    return f"{head}{gap}{fit_table}\n"
+
+
+COMMENT_COLUMN = 36
+"""Where the comment after a value starts in a profile's ``key = value  # ...`` line."""
+
+
+def fit_table(seeds: Sequence[int], n: int, command: str) -> str:
     """The ``[fit]`` table of the profile these values go into: what they were fitted to."""
-    command = " ".join(["python -m trials.calibrate", *argv])
-    return "\n".join(["[fit]", 'target = "paper Table 2"', f"data_seeds = [{seed}]",
+    import json
+
+    return "\n".join(["[fit]", 'target = "paper Table 2"',
+                      f"data_seeds = [{', '.join(str(s) for s in seeds)}]",
                       f"runs_per_maneuver = {n}", f"method = {json.dumps(command)}"])
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: fit and print the values (and the 24 cells); --write-json saves them."""
-    ap = argparse.ArgumentParser(prog="python -m trials.calibrate", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--profile", default="paper", help="start profile (name or TOML path)")
-    ap.add_argument("--n", type=int, default=30, help="runs per maneuver (Table 2: 30)")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--starts", type=int, default=60, help="random starts of the model fit")
-    ap.add_argument("--rounds", type=int, default=3, help="simulate-and-correct rounds")
-    ap.add_argument("--fit-seed", type=int, default=1, help="seed of the random starts")
-    ap.add_argument("--no-floor", action="store_true",
-                    help="let the placement sigmas go below FLOOR (down to zero)")
-    ap.add_argument("--write-json", type=Path, help="write the fitted values and cells here")
-    ap.add_argument("--engine", choices=("auto", "scalar", "batch"), default="auto",
-                    help="scalar: scalar robots and one start at a time (the same fit, slower)")
-    args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    profile = load_profile(args.profile)
-    fitted, value, summary = calibrate(profile, n=args.n, seed=args.seed, starts=args.starts,
-                                 rounds=args.rounds, fit_seed=args.fit_seed,
-                                 floor={} if args.no_floor else None, engine=args.engine,
-                                 log=lambda s: print(s, file=sys.stderr, flush=True))
-    print(format_values(fitted))
-    print(fit_lines(args.seed, args.n, sys.argv[1:] if argv is None else argv))
-    rows = cells(summary)
-    ok = sum(c["ok"] for c in rows)
-    print(f"# objective {value:.4f}; {ok}/{len(rows)} cells within x2; "
-          f"order penalty {order_penalty(summary)}; {time.perf_counter() - t0:.0f} s")
-    for c in rows:
-        print(f"# {c['maneuver']:12s} {c['error']:12s} {c['stat']:4s} ours {c['ours']:8.4f} "
-              f"paper {c['paper']:7.3f} ratio {c['ratio']:6.2f} {'ok' if c['ok'] else 'OUT'}")
-    if args.write_json:
-        args.write_json.write_text(json.dumps({
-            "values": values_of(fitted), "objective": value,
-            "cells": rows}, indent=1))
-    return 0
-
-
-if __name__ == "__main__":
-    assert set(PAPER_TABLE2) == set(MANEUVER_NAMES)
-    sys.exit(main())

@@ -23,7 +23,7 @@ from robot.lockstep import Lockstep, Outcome, Program, compile_program
 from robot.telemetry import INDEX
 from trials.errors import TrialError
 from trials.maneuvers import load_maneuver
-from trials.measure import end_errors_of, measured_end_poses
+from trials.measure import end_errors_of, measured_end_poses, relative_end_poses
 from trials.seeds import run_rngs
 from trials.simrun import TRACE_COLUMNS, RunResult, failed_run, not_at_rest_message
 
@@ -145,18 +145,18 @@ def run_piece(piece: Piece) -> list[tuple[str, list[RunResult]]]:
     programs: list[Program] = []
     rngs: list[np.random.Generator] = []
     starts: list[Pose] = []
-    run_index: list[int] = []
+    driven: list[float] = []
     traced: list[int] = []
     for j, lo, hi in piece:
-        first = len(run_index)
+        first = len(driven)
         indexes = np.arange(lo, hi)
         profiles += [j.profile] * (hi - lo)
         programs += [maneuver_program(j.maneuver)] * (hi - lo)
         starts += [load_maneuver(j.maneuver).start_pose] * (hi - lo)
         rngs += run_rngs(j.seed, j.maneuver, indexes)
-        run_index += indexes.tolist()
+        driven += [j.driven_before(i) for i in range(lo, hi)]
         traced += range(first, first + max(0, min(j.record_first, hi) - lo))
-    fleet = Lockstep(profiles, programs, rngs, np.array(starts), np.array(run_index),
+    fleet = Lockstep(profiles, programs, rngs, np.array(starts), np.array(driven, np.float64),
                      max_s=max_s, issue_ahead=OUTBOX_HIGH_WATER, telemetry=traced)
     out = fleet.run()
     results = []
@@ -176,7 +176,10 @@ def _results(job: Job, lo: int, hi: int, out: Outcome, first: int, max_s: float
     failed = out.failed[part]
     normals = np.array([np.full(3, np.nan) if f else c.standard_normal(3)
                         for c, f in zip(children, failed.tolist(), strict=True)]).reshape(-1, 3)
-    measured = measured_end_poses(out.true_end[part], job.profile.measurement, normals)
+    assert out.true_start is not None
+    relative = relative_end_poses(load_maneuver(job.maneuver).start_pose,
+                                  out.true_start[part], out.true_end[part])
+    measured = measured_end_poses(relative, job.profile.measurement, normals)
     errors = end_errors_of(load_maneuver(job.maneuver).target_pose, measured)
     runs = []
     for k, (e, t, est, time_s, m, fail) in enumerate(zip(

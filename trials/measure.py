@@ -22,11 +22,28 @@ def end_errors(target_pose: Pose, end_pose: Pose) -> tuple[float, float, float]:
 
 def relative_end_pose(start_pose: Pose, true_start: Pose, true_end: Pose) -> Pose:
     """Where the run would have ended had the body stood exactly at ``start_pose``: the true
-    motion from ``true_start`` to ``true_end`` replayed from ``start_pose``. Used for robots
-    that cannot be put down again (the emulator): it measures the run without placement error."""
+    motion from ``true_start`` to ``true_end`` replayed from ``start_pose``. This is the
+    measurement protocol of every trial (docs/trials.md, "The measurement protocol"): the
+    person marks where the robot was truly put down and measures the end pose from those
+    marks, so the placement error does not enter the measured errors. Also used for robots
+    that cannot be put down again (the emulator)."""
     from robot.frames import compose
 
     return compose(start_pose, to_frame(true_start, true_end))
+
+
+def relative_end_poses(start_pose: Pose, true_starts: np.ndarray, true_ends: np.ndarray
+                       ) -> np.ndarray:
+    """:func:`relative_end_pose` of many runs, the same arithmetic: ``true_starts`` and
+    ``true_ends`` (N, 3); returns (N, 3)."""
+    ft = true_starts[:, 2]
+    dx = true_ends[:, 0] - true_starts[:, 0]
+    dy = true_ends[:, 1] - true_starts[:, 1]
+    c, s = np.cos(ft), np.sin(ft)
+    lx, ly, lt = c * dx + s * dy, -s * dx + c * dy, true_ends[:, 2] - ft
+    sx, sy, st = start_pose
+    c0, s0 = math.cos(st), math.sin(st)
+    return np.stack([sx + c0 * lx - s0 * ly, sy + s0 * lx + c0 * ly, st + lt], axis=1)
 
 
 def measured_end_pose(true_end: Pose, measurement: Measurement, rng: np.random.Generator

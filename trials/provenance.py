@@ -6,11 +6,14 @@ model predicts for this many runs, and the command line that repeats the experim
 from __future__ import annotations
 
 import shlex
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from robot.profile import PROFILE_DIR, RobotProfile
-from robot.wear import STEADY_WEAR, forecast
+from robot.wear import STEADY_WEAR
+from trials.maneuvers import MANEUVER_NAMES
+from trials.wearplan import trial_forecast
 
 DEFAULT_PROFILE = "paper"
 DEFAULT_ROBOT = "1=sim"
@@ -128,24 +131,27 @@ def fit_statement(profile: RobotProfile, seed: int, n: int, open_floor: bool = T
             "in-sample in part")
 
 
-def wear_statement(profile: RobotProfile, n: int) -> tuple[str, bool]:
-    """What the profile's wear model predicts for ``n`` runs, and whether the robot stays
-    steady over them (robot.wear)."""
-    f = forecast(profile.errors, n)
-    if profile.errors.wear_per_run <= 0:
+def wear_statement(profile: RobotProfile, n: int,
+                   maneuvers: Sequence[str] = MANEUVER_NAMES) -> tuple[str, bool]:
+    """What the profile's wear model predicts for ``n`` runs of each of ``maneuvers`` driven
+    in turn by one robot, and whether the robot stays steady over them (robot.wear)."""
+    f = trial_forecast(profile, maneuvers, n)
+    if profile.errors.wear_per_m <= 0:
         return ("the profile has no wheel wear: every run measures the same robot", True)
-    text = (f"from the first run to the last the wheels lose {100 * f.change:.2f}% of their "
-            f"mm per pulse (`wear_per_run` {profile.errors.wear_per_run:g}"
+    text = (f"one robot drives the maneuvers in turn ({', '.join(maneuvers)}); from the "
+            f"first run to the last the wheels lose {100 * f.change:.2f}% of their "
+            f"mm per pulse (`wear_per_m` {profile.errors.wear_per_m:g} per metre rolled"
             + (", down to the worn ring" if f.capped else "") + ")")
     if f.steady:
         return text + f"; within the {100 * STEADY_WEAR:g}% the robot holds steady", True
     return (text + f": more than the {100 * STEADY_WEAR:g}% within which it holds steady "
-            f"(up to {f.steady_runs} runs), so the last runs measure a different robot than "
-            "the first", False)
+            f"(up to {f.steady_runs} runs of each), so the last runs measure a different robot "
+            "than the first", False)
 
 
 def simulated_record(profile: RobotProfile, profile_arg: str, seed: int, n: int,
-                     open_floor: bool = True) -> RobotRecord:
+                     open_floor: bool = True, maneuvers: Sequence[str] = MANEUVER_NAMES
+                     ) -> RobotRecord:
     """The record of a trial on a robot simulated here (in a layout: ``open_floor`` False)."""
     e, m = profile.errors, profile.measurement
     fit, sample = fit_statement(profile, seed, n, open_floor)
@@ -160,7 +166,7 @@ def simulated_record(profile: RobotProfile, profile_arg: str, seed: int, n: int,
                      f"(σ {m.position_sigma_mm:g} mm in x and y, {m.heading_sigma_deg:g} deg)"),
         seeds=(f"{seed}: run i of maneuver M draws only from (seed {seed}, crc32(M), i), the "
                "CSV's `seed` column"),
-        fit=fit, sample=sample, wear=wear_statement(profile, n)[0])
+        fit=fit, sample=sample, wear=wear_statement(profile, n, maneuvers)[0])
 
 
 def serial_record(robot_spec: str, truth_runs: int, typed_runs: int,

@@ -19,7 +19,7 @@ from robot.sim import SimRobot
 from robot.sonar import Obstacles
 from trials.errors import TrialError
 from trials.maneuvers import Maneuver
-from trials.measure import end_errors, measured_end_pose
+from trials.measure import end_errors, measured_end_pose, relative_end_pose
 from trials.seeds import run_rng
 
 MAX_RUN_S = 120.0
@@ -99,13 +99,16 @@ def not_at_rest_message(where: Pose, flags: int, max_s: float) -> str:
 
 def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int,
             record: bool = False, obstacles: Obstacles | None = None,
-            max_s: float | None = None) -> RunResult:
+            max_s: float | None = None, driven_m: float = 0.0) -> RunResult:
     """Run ``maneuver`` once on a simulated robot; the run's randomness comes from
-    (seed, maneuver, run index) and ``run_index`` is also the robot's wheel-wear run count.
+    (seed, maneuver, run index); ``driven_m``: metres the robot's wheels rolled before
+    (wheel wear, ``trials.wearplan``). The end pose is measured relative to the start marks
+    (:func:`trials.measure.relative_end_pose`: where the body was truly put down), then
+    read with the profile's ``[measurement]`` errors.
     A run not at rest within ``max_s`` simulated seconds (default :data:`MAX_RUN_S`) is
     returned as failed (``failure`` says where it stands and why), not raised."""
     robot = SimRobot(profile, run_rng(seed, maneuver.name, run_index), maneuver.start_pose,
-                     run_index=run_index, record=record, obstacles=obstacles)
+                     driven_m=driven_m, record=record, obstacles=obstacles)
     failure = None
     try:
         execute(SimHandle(1, robot), maneuver.commands, MAX_RUN_S if max_s is None else max_s)
@@ -122,8 +125,9 @@ def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int
     if failure is not None:
         return failed_run(maneuver.name, run_index, seed, failure, robot.true_pose,
                           robot.estimated_pose, robot.time_s, trace, contact)
-    measured = measured_end_pose(robot.true_pose, profile.measurement, robot.rng)  # after
-    # the run, from a child stream: the robot's draws are not shifted
+    relative = relative_end_pose(maneuver.start_pose, robot.placed_pose, robot.true_pose)
+    measured = measured_end_pose(relative, profile.measurement, robot.rng)  # after the run,
+    # from a child stream: the robot's draws are not shifted
     x_e, y_e, t_e = end_errors(maneuver.target_pose, measured)
     return RunResult(maneuver.name, run_index, seed, x_e, y_e, t_e, robot.true_pose,
                      robot.estimated_pose, robot.time_s, trace, measured)

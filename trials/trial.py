@@ -15,6 +15,7 @@ from trials.batch import Job, Progress, run_jobs
 from trials.provenance import Invocation, RobotRecord, command_line, simulated_record
 from trials.simrun import RunResult
 from trials.stats import runs_frame, summarize
+from trials.wearplan import trial_driven
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -86,10 +87,12 @@ def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
         raise ValueError(f"n must be >= 1, got {n}")
     names = tuple(maneuvers)
     seen = obstacles or {}
-    jobs = [Job(name, profile, name, n, seed, record_first, seen.get(name)) for name in names]
+    driven = trial_driven(profile, names, n)  # one robot drives the maneuvers in turn
+    jobs = [Job(name, profile, name, n, seed, record_first, seen.get(name),
+                driven_m=driven[name][0], run_m=driven[name][1]) for name in names]
     abl_n = min(n, ABLATION_MAX_N) if ablation else 0
     if ablation:
-        jobs += ablation_jobs(profile, names, abl_n, seed)
+        jobs += ablation_jobs(profile, names, abl_n, seed, driven)
     results = run_jobs(jobs, workers=workers, progress=progress, pool=pool, engine=engine)
     runs = [r for name in names for r in results[name]]
     frame, summary = summarize_runs(runs, names)
@@ -105,7 +108,8 @@ def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
     spec = _spec(names)
     return TrialSet(name, seed, n, names, runs, frame, summary, abl, abl_n,
                     error_model=errors, profile=profile,
-                    record=simulated_record(profile, name, seed, n, open_floor=not seen),
+                    record=simulated_record(profile, name, seed, n, open_floor=not seen,
+                                           maneuvers=names),
                     command=command_line(Invocation(spec, n, seed, name, ablation=ablation))
                     if spec else "")
 

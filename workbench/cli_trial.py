@@ -80,17 +80,22 @@ def _warn(message: str) -> None:
     typer.echo(f"workbench: warning: {message}", err=True)
 
 
-def _warn_wear(profile_arg: str, n: int) -> None:
+def _warn_wear(profile_arg: str, n: int, maneuver: str) -> None:
     """Say before the runs start when ``n`` runs wear the robot beyond what holds steady."""
     from robot.profile import load_profile
-    from robot.wear import STEADY_WEAR, forecast
+    from robot.wear import STEADY_WEAR
+    from trials.maneuvers import MANEUVER_NAMES
+    from trials.wearplan import trial_forecast
 
     prof = load_profile(profile_arg)
-    f = forecast(prof.errors, n)
+    names = MANEUVER_NAMES if maneuver == "all" else (maneuver,)
+    if maneuver != "all" and maneuver not in MANEUVER_NAMES:
+        return  # the trial itself says what is wrong with the name
+    f = trial_forecast(prof, names, n)
     if not f.steady:
         _warn(f"--n {n}: the wheels of profile {prof.name!r} lose {100 * f.change:.2f}% of "
-              f"their mm per pulse from the first run to the last (wear_per_run "
-              f"{prof.errors.wear_per_run:g}{', down to the worn ring' if f.capped else ''}), "
+              f"their mm per pulse from the first run to the last (wear_per_m "
+              f"{prof.errors.wear_per_m:g}{', down to the worn ring' if f.capped else ''}), "
               f"more than the {100 * STEADY_WEAR:g}% within which the robot holds steady (up "
               f"to {f.steady_runs} runs per maneuver): the later runs measure a different "
               "robot than the first")
@@ -156,7 +161,7 @@ def trial(
                             dialect.value)
     try:
         if spec == "sim":
-            _warn_wear(profile, n)
+            _warn_wear(profile, n, maneuver)
         ts, files = _trial(invocation, spec, out, save, progress, engine)
     except (TrialError, RobotError) as exc:
         raise fail(str(exc)) from None
