@@ -115,6 +115,11 @@ def _parse_run(body: bytes) -> Run:
 class RobotEnd:
     """The robot's side of the line. Never raises on any input byte sequence.
 
+    A master writes nothing after a B packet (or an A command's confirmation) until the robot
+    has answered it, so bytes beyond a complete packet in the same poll mean a byte was
+    inserted into it: it is NAKed even when its check value holds (one inserted byte shifts
+    the packet, and the 8-bit sum passes about 1 in 300 such packets, the CRC 1 in 300,000).
+
     ``rx_timeout_polls``: quiet polls after which a half-received packet is dropped.
     ``supported``: the type bytes this robot answers (default: every byte of ``dialect``);
     others are noise (never echoed), as a robot without an extension would treat them.
@@ -198,6 +203,9 @@ class RobotEnd:
                 byte = self._in.pop(0)
                 if byte != self.dialect.confirm_byte(self._code):
                     return self._nak("confirmation", f"confirmation byte 0x{byte:02x}")
+                if self._in:  # nothing may follow the confirmation before the answer
+                    return self._nak("format", f"{len(self._in)} byte(s) after the "
+                                     "confirmation")
                 self._state = _R.ANSWER
                 self._pending = Simple(self._code)
                 return CommandReceived(self._pending)
@@ -225,6 +233,8 @@ class RobotEnd:
             take = needed - len(self._body)
             self._body += self._in[:take]
             del self._in[:take]
+        if self._in:  # the master writes nothing more before the answer: a byte was inserted
+            return self._nak("format", f"{len(self._in)} byte(s) after the packet")
         body, got, want = self.dialect.check.open(self._code, bytes(self._body))
         if got != want:
             return self._nak("checksum", f"check 0x{got:x}, computed 0x{want:x}")

@@ -145,16 +145,29 @@ def test_master_end_writes_payload_after_echo_and_reads_the_reply(
 
 @BOTH
 @given(st.lists(requests, min_size=1, max_size=8), st.data())
-def test_a_stream_split_at_random_boundaries_decodes_to_the_same_events(
+def test_requests_split_at_random_boundaries_decode_to_the_same_events(
         dialect: Dialect, reqs: list[object], data: st.DataObject) -> None:
+    """One exchange at a time, as a master sends them (nothing before the answer), each
+    request's bytes cut anywhere: the same events and answers as whole."""
     reqs = [r for r in reqs if not isinstance(r, Query) or r.code in dialect.queries]
-    stream = b"".join(request_bytes(dialect, r) for r in reqs)
-    whole, whole_out = robot_side(stream, RoomReply(1, 2), dialect=dialect)
-    cuts = sorted(data.draw(st.lists(st.integers(0, len(stream)), max_size=12)))
-    end = RobotEnd(dialect=dialect)
+    whole = RobotEnd(dialect=dialect)
+    split = RobotEnd(dialect=dialect)
+    for request in reqs:
+        stream = request_bytes(dialect, request)
+        cuts = sorted(data.draw(st.lists(st.integers(0, len(stream)), max_size=4)))
+        chunks = [stream[lo:hi] for lo, hi in zip([0, *cuts], [*cuts, len(stream)],
+                                                    strict=True)]
+        got = [_events(whole, [stream]), _events(split, chunks)]
+        assert got[0] == got[1]
+        assert whole.data_to_send() == split.data_to_send()
+        assert [type(e) for e in got[0]] in ([robot_end.CommandReceived],
+                                             [robot_end.QueryReceived])
+
+
+def _events(end: RobotEnd, chunks: list[bytes]) -> list[object]:
     events: list[object] = []
-    for lo, hi in zip([0, *cuts], [*cuts, len(stream)], strict=True):
-        end.receive_data(stream[lo:hi])
+    for chunk in chunks:
+        end.receive_data(chunk)
         while (ev := end.next_event()) is not codec.NEED_DATA:
             events.append(ev)
             if isinstance(ev, robot_end.CommandReceived):
@@ -164,11 +177,7 @@ def test_a_stream_split_at_random_boundaries_decodes_to_the_same_events(
                     end.answer_query(RoomReply(1, 2))
                 else:
                     end.ignore_query()
-    assert events == whole
-    assert end.data_to_send() == whole_out
-    assert len([e for e in events
-                if isinstance(e, robot_end.CommandReceived | robot_end.QueryReceived)]
-               ) == len(reqs)
+    return events
 
 
 @BOTH
@@ -246,15 +255,44 @@ def test_a_bad_check_value_is_naked_and_the_robot_listens_again_after_a_quiet_po
     go = Params("G", (1, 2, 3, 4))
     bad = bytearray(request_bytes(dialect, go))
     bad[-1] ^= 0x01
-    end.receive_data(bytes(bad) + b"N")  # the N is swallowed: robot discards
+    end.receive_data(bytes(bad))
     ev = end.next_event()
     assert isinstance(ev, robot_end.Rejected) and (ev.code, ev.reason) == ("G", "checksum")
+    end.receive_data(b"N")  # the rest of a damaged packet, say: the robot discards it
     assert end.next_event() is codec.NEED_DATA
     assert end.data_to_send() == b"G" + bytes([wire.NAK])
     end.tick()  # this poll had input: still discarding
     end.tick()  # a quiet poll: listening again
     end.receive_data(request_bytes(dialect, go))
     assert end.next_event() == robot_end.CommandReceived(go)
+
+
+def test_an_inserted_byte_is_naked_when_the_packet_s_last_byte_shows_behind_it() -> None:
+    dialect = PAPER  # (under the CRC no garbage byte can keep the check: see the benchmark)
+    v = Params("V", (300,))
+    sealed = request_bytes(dialect, v)
+    # a garbage byte in front of the parameters, chosen so that the shifted packet's check
+    # value still holds (the robot reads the garbage and the first parameter byte as the
+    # value, the second parameter byte as the check): it differs from what was sent
+    for garbage in range(256):
+        body = bytes([garbage, sealed[1]])
+        shifted = dialect.check.seal("V", body)
+        if shifted[2:] == sealed[2:2 + dialect.check.size]:
+            break
+    else:
+        raise AssertionError("some garbage byte keeps the 8-bit sum")
+    damaged = b"V" + bytes([garbage]) + sealed[1:]
+    end = RobotEnd(dialect=dialect)
+    end.receive_data(damaged)  # the whole packet in one poll: its real last byte behind it
+    ev = end.next_event()
+    assert isinstance(ev, robot_end.Rejected) and ev.reason == "format"
+    assert "after the packet" in ev.detail
+    # the limit: when the real last byte arrives only at the next poll, the shifted packet
+    # stands (the check value holds): the rule halves nothing, it catches what it can see
+    end = RobotEnd(dialect=dialect)
+    end.receive_data(damaged[:-1])
+    ev = end.next_event()
+    assert isinstance(ev, robot_end.CommandReceived) and ev.packet != v
 
 
 def test_a_half_packet_is_abandoned_after_the_rx_timeout() -> None:

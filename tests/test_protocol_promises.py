@@ -56,19 +56,17 @@ def test_a_batch_of_unknown_fate_is_settled_by_the_count_and_never_sent_twice(
     assert link.stats.lost_acks == 1
 
 
-def test_in_paper_a_count_that_moved_by_neither_0_nor_n_is_a_link_fault() -> None:
-    robot, _, line, link = logged_on(PAPER)
+def test_in_paper_a_run_read_short_by_a_hit_count_byte_is_naked_by_what_follows_it() -> None:
+    robot, servant, line, link = logged_on(PAPER)
     link.state()
     # RUN n=2 whose count byte becomes 1 on the way: the robot reads one VELOCITY 255, takes
-    # the second opcode 'V' (0x56) for the sum, and 01 00 56 FF 00 does sum to 0x56
+    # the second opcode 'V' (0x56) for the sum, and 01 00 56 FF 00 does sum to 0x56; the
+    # second command's bytes behind it show the packet was not what it seemed
     line.script(Edit("to_robot", at=next_to_robot(line) + 1, action="replace", value=0x01))
-    link.deliver([c.Velocity(255.0), c.Velocity(300.0)])  # one clean ACK
-    with pytest.raises(LinkFault, match=r"memory://robot: the accepted count is \d+, "
-                       r"expected \d+: a command the robot acknowledged has not arrived"
-                       ) as info:
-        link.pose()  # the next status word tells
-    assert info.value.reason == "count"
-    assert robot.accepted == 1  # and nothing was sent again
+    link.deliver([c.Velocity(255.0), c.Velocity(300.0)])
+    assert servant.stats.reasons.get("format") == 1  # NAKed: nothing accepted from it ...
+    assert robot.accepted == 2  # ... and the batch went again, whole
+    assert list(robot.fifo) + robot.done == [c.Velocity(255.0), c.Velocity(300.0)]
 
 
 @BOTH
