@@ -115,7 +115,8 @@ def run(dialect_name: str, percent: float, n: int, seed: int) -> Outcome:
         robot.tick()
         return out
 
-    line = MemoryLine(poll, np.random.default_rng([seed, 1]), rates_at(percent), baud=9600)
+    line = MemoryLine(poll, np.random.default_rng([seed, 1]), rates_at(percent), baud=9600,
+                      quiet=lambda: not robot.fifo and servant.end.state == "idle")
     link = MasterLink(line.name, LinkConfig(dialect=dialect), port=line,  # type: ignore[arg-type]
                       clock=line.clock, sleep=line.sleep)
     feeder = Feeder(link, max_batch=16)

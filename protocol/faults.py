@@ -226,6 +226,9 @@ class MemoryLine:
     - ``rng``: the fault stream (both directions draw from it); ``rates``: how often.
     - ``baud``: pace both directions to this line speed (None: bytes arrive at once).
     - ``name``: the port's name in messages.
+    - ``quiet() -> bool``: optional; True when a poll with no input would change nothing on
+      the robot (it has nothing to do and no packet half received). Such polls are counted,
+      not run, until the next byte arrives: the same line, much faster in long waits.
     """
 
     robot_poll: Callable[[bytes], bytes]
@@ -236,6 +239,7 @@ class MemoryLine:
     timeout: float | None = 0.02
     clock: VirtualClock = field(default_factory=VirtualClock)
     baud: int | None = None
+    quiet: Callable[[], bool] | None = None
 
     def __post_init__(self) -> None:
         byte_s = 10.0 / self.baud if self.baud else 0.0
@@ -263,9 +267,26 @@ class MemoryLine:
         limit = self.rates.close_after_s
         return self._closed or (limit is not None and self.clock.t >= limit)
 
+    def _skip_quiet_polls(self, until: float) -> None:
+        """Count, without running, the polls up to ``until`` (or the next byte for the robot)
+        that have no input while the robot is quiet."""
+        arrival = self.to_robot.next_arrival()
+        stop = until if arrival is None else min(until, arrival - 1e-12)
+        if stop < self._next_poll:
+            return
+        k = int((stop - self._next_poll) / self.poll_s + 1e-9) + 1
+        self._next_poll += k * self.poll_s
+        self.polls += k
+        self.clock.t = max(self.clock.t, self._next_poll - self.poll_s)
+
     def _advance(self, until: float) -> None:
         """Run the robot's polls up to virtual time ``until``, then collect what arrived."""
         while self._next_poll <= until:
+            if self.quiet is not None and self.quiet():
+                before = self._next_poll
+                self._skip_quiet_polls(until)
+                if self._next_poll != before:
+                    continue
             self.clock.t = max(self.clock.t, self._next_poll)
             self._next_poll += self.poll_s
             self.polls += 1
