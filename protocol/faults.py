@@ -268,16 +268,17 @@ class MemoryLine:
         return self._closed or (limit is not None and self.clock.t >= limit)
 
     def _skip_quiet_polls(self, until: float) -> None:
-        """Count, without running, the polls up to ``until`` (or the next byte for the robot)
-        that have no input while the robot is quiet."""
+        """Count, without running, the polls up to ``until`` that come before the next byte
+        for the robot while the robot is quiet: the same poll times, added up one by one as
+        :meth:`_advance` adds them, so that skipping changes no poll's time."""
         arrival = self.to_robot.next_arrival()
-        stop = until if arrival is None else min(until, arrival - 1e-12)
-        if stop < self._next_poll:
-            return
-        k = int((stop - self._next_poll) / self.poll_s + 1e-9) + 1
-        self._next_poll += k * self.poll_s
-        self.polls += k
-        self.clock.t = max(self.clock.t, self._next_poll - self.poll_s)
+        last = None
+        while self._next_poll <= until and (arrival is None or self._next_poll < arrival):
+            last = self._next_poll
+            self._next_poll += self.poll_s
+            self.polls += 1
+        if last is not None:
+            self.clock.t = max(self.clock.t, last)
 
     def _advance(self, until: float) -> None:
         """Run the robot's polls up to virtual time ``until``, then collect what arrived."""

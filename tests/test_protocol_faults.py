@@ -217,3 +217,28 @@ def test_a_line_that_vanishes_at_a_set_time_is_a_closed_port_at_the_next_exchang
     assert info.value.reason == "port-closed"
     assert polls > 10 and line.clock.t >= 0.5
     assert link.stats.resends == 0  # a closed port is not retried
+
+
+@BOTH
+def test_skipping_a_quiet_robot_s_polls_changes_nothing_the_line_carries(
+        dialect: Dialect) -> None:
+    """MemoryLine(quiet=...) counts, without running, the polls of a robot with nothing to
+    do: the same seeded noisy session ends the same, poll for poll, fault for fault."""
+    def session(skip: bool) -> tuple[list[c.Command], int, float, object, object]:
+        robot, servant, line = fifo_line(5, FaultRates(flip=0.005, drop=0.0025,
+                                                       insert=0.0025), dialect)
+        if skip:
+            line.quiet = lambda: not robot.fifo and servant.end.state == "idle"
+        link = master(line, dialect)
+        link.command(c.Logon())
+        feeder = Feeder(link, max_batch=4)
+        feeder.outbox.extend(c.Velocity(200.0 + k) for k in range(40))
+        while feeder.pending() or feeder.unsettled:
+            if not feeder.step(refresh=True):
+                line.sleep(0.3)  # long waits: here the quiet polls are skipped
+        line.sleep(2.0)
+        return robot.done, line.polls, round(line.clock.t, 9), line.faults, link.stats.faults
+
+    run, skipped = session(False), session(True)
+    assert skipped == run
+    assert len(run[0]) == 40
