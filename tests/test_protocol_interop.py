@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 import pytest
 
@@ -15,6 +17,7 @@ from tests.test_protocol_ports import start_cli
 from tests.test_protocol_urls import run_main
 
 LOGON, MANUAL, IDLE, HOLD = 1, 2, 4, 8
+T = TypeVar("T")
 
 
 def wait_idle(master: DesignMaster, limit_s: float = 20.0) -> tuple[int, int, int, int]:
@@ -24,6 +27,25 @@ def wait_idle(master: DesignMaster, limit_s: float = 20.0) -> tuple[int, int, in
         if report[3] & IDLE:
             return report
     raise AssertionError("the robot never came to rest")
+
+
+def retry(exchange: Callable[[], T], limit_s: float = 2.0) -> T:
+    """``exchange()`` again until it succeeds (a link fault is an AssertionError here)."""
+    end = time.monotonic() + limit_s
+    while True:
+        try:
+            return exchange()
+        except AssertionError:
+            if time.monotonic() > end:
+                raise
+
+
+def until(condition: Callable[[], bool], limit_s: float = 5.0) -> bool:
+    """Poll ``condition`` until it holds or ``limit_s`` passes; its last value."""
+    end = time.monotonic() + limit_s
+    while not (held := condition()) and time.monotonic() < end:
+        pass
+    return held
 
 
 def test_a_design_master_drives_our_emulator_in_the_paper_dialect() -> None:
@@ -37,8 +59,9 @@ def test_a_design_master_drives_our_emulator_in_the_paper_dialect() -> None:
         assert master.c("N")[3] & LOGON
         assert master.b("V", 400) == ACK
         assert master.b("V", 400, good=False) == NAK
-        time.sleep(0.05)  # the robot ignores the rest of a NAKed packet until a quiet poll
-        assert master.c("N")[3] >> 8 == 1  # one slow command accepted, the NAKed one not
+        # the robot ignores the rest of a NAKed packet until a quiet poll (docs/protocol.md):
+        # a master that meets no echo tries again
+        assert retry(lambda: master.c("N"))[3] >> 8 == 1  # one accepted, the NAKed one not
         assert master.b("Q", 300, 0, 0) == ACK
         x, y, t, s = wait_idle(master)
         assert abs(x - 300) <= 2 and abs(y) <= 2 and s >> 8 == 2
@@ -56,8 +79,7 @@ def test_a_design_master_drives_our_emulator_in_the_paper_dialect() -> None:
         master.a("M")
         assert master.c("N")[3] & MANUAL
         master.a("1")  # forward, by hand
-        time.sleep(0.3)
-        assert master.c("N")[0] > 1000
+        assert until(lambda: master.c("N")[0] > 1000)
         master.a("A")
         assert not master.c("N")[3] & MANUAL
         master.a("H")
