@@ -15,7 +15,7 @@ GOREL by up to 3 m and 90 degrees, exits of 0.5..5 m, SPIN up to 180 degrees, VE
 after a CANCEL that line noise forged (paper only; the master reports it) the lost commands
 are queued again, as the person who read the report would.
 
-Run:  python benchmarks/bench_wire_noise.py [--commands 1000000] [--jobs 2]
+Run:  python benchmarks/bench_wire_noise.py [--commands 1000000] [--jobs 2] [--every 50000]
 """
 
 from __future__ import annotations
@@ -104,8 +104,9 @@ class Outcome:
         return 3600.0 * n / max(1e-9, self.line_s)
 
 
-def run(dialect_name: str, percent: float, n: int, seed: int) -> Outcome:
-    """Feed ``n`` realistic slow commands through a line damaged at ``percent`` %."""
+def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) -> Outcome:
+    """Feed ``n`` realistic slow commands through a line damaged at ``percent`` %; every
+    ``every`` commands (0: never) print an interim line of what the robot has carried out."""
     dialect = dialect_named(dialect_name)
     robot = FifoRobot(capacity=32, work_polls=1)
     servant = RobotServant(robot, truth=False, dialect=dialect)
@@ -126,7 +127,11 @@ def run(dialect_name: str, percent: float, n: int, seed: int) -> Outcome:
     t0 = time.perf_counter()
     next_poll = 0.0
     _keep_trying(link.command, c.Logon(), out)
+    next_report = every
     while len(sent) < n or feeder.pending() or feeder.unsettled:
+        if every and len(robot.done) >= next_report:
+            next_report += every
+            print(_interim(out, sent, robot, line.clock.t, time.perf_counter() - t0), flush=True)
         while len(feeder.outbox) < 20 and len(sent) < n:
             cmd = realistic(rng)
             feeder.outbox.append(cmd)
@@ -151,6 +156,17 @@ def run(dialect_name: str, percent: float, n: int, seed: int) -> Outcome:
     out.faults = dict(link.stats.faults)
     _compare(sent, robot, out)
     return out
+
+
+def _interim(out: Outcome, sent: list[c.Command], robot: FifoRobot, line_s: float,
+             wall_s: float) -> str:
+    """What the robot has carried out so far: altered among them, give-ups so far."""
+    done = robot.done
+    altered = sum(to_packet(a) != to_packet(b) for a, b in zip(sent, done, strict=False))
+    return (f"  [{out.dialect} at {out.percent:g}%: {len(done):,} carried out in "
+            f"{line_s / 3600:.2f} h of line time, {wall_s:.0f} s wall: altered {altered} "
+            f"({1e6 * altered / max(1, len(done)):.1f} per million), give-ups {out.give_ups} "
+            f"({3600.0 * out.give_ups / max(1e-9, line_s):.1f} per hour)]")
 
 
 def _keep_trying(action: object, cmd: c.Command, out: Outcome) -> None:
@@ -220,11 +236,14 @@ def main() -> None:
     parser.add_argument("--dialects", default="paper,checked")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--jobs", type=int, default=2, help="processes")
+    parser.add_argument("--every", type=int, default=0,
+                        help="print an interim line every this many commands (0: never)")
     args = parser.parse_args()
     cases = [(d, float(p)) for p in args.percent.split(",") for d in args.dialects.split(",")]
     print(f"{args.commands:,} slow commands per case, 9600 baud, seed {args.seed}")
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(run, d, p, args.commands, args.seed) for d, p in cases]
+        futures = [pool.submit(run, d, p, args.commands, args.seed, args.every)
+                   for d, p in cases]
         for future in futures:
             print(report(future.result()), flush=True)
 
