@@ -162,7 +162,8 @@ def simulated_record(profile: RobotProfile, profile_arg: str, seed: int, n: int,
         error_sources="the profile's `[errors]`",
         placement=(f"the profile's placement error (σ {e.placement_sigma_mm:g} mm in x and y, "
                    f"{e.placement_sigma_deg:g} deg of heading)"),
-        measurement=(f"the true end pose plus the profile's `[measurement]` reading errors "
+        measurement=("from marks at where the body was truly put down (the placement does "
+                     "not enter the errors), plus the profile's `[measurement]` reading errors "
                      f"(σ {m.position_sigma_mm:g} mm in x and y, {m.heading_sigma_deg:g} deg)"),
         seeds=(f"{seed}: run i of maneuver M draws only from (seed {seed}, crc32(M), i), the "
                "CSV's `seed` column"),

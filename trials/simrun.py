@@ -34,7 +34,8 @@ TRACE_COLUMNS = ("time_s", "true_x_mm", "true_y_mm", "true_theta_rad", "est_x_mm
 class RunResult:
     """One run: errors in cm and degrees, poses in mm and radians, ``trace`` (recorded runs
     only) a dict of the :data:`TRACE_COLUMNS` arrays, one value per 10 ms tick. The errors
-    are those of ``measured_end`` (the true end pose plus the profile's ``[measurement]``
+    are those of ``measured_end`` (the end pose measured from where the body was truly put
+    down, ``trials.measure.relative_end_pose``, plus the profile's ``[measurement]``
     reading errors, trials.measure.measured_end_pose); ``true_end`` is where the body truly
     stopped. ``measured_end`` None: measured as ``true_end`` (runs on serial robots).
     ``seed``: the trial's seed, None for a run this process did not simulate (its randomness
