@@ -22,15 +22,16 @@ _sin, _cos = math.sin, math.cos
 
 
 class Plant:
-    """The true body of one robot.
+    """The true body of one robot: the profile's true geometry (``[plant]``, or what the
+    robot believes when it declares none) under its ``[errors]``.
 
     ``driven_m``: metres the wheels rolled before this run (wheel wear grows with it,
     ``robot.wear``).
     All randomness comes from ``rng``: two normals when the body is made (the run's own
     diameter mismatch, then its own scale error, drawn whether or not their sigmas are zero,
     so that a sigma never shifts the draws after it), then the slip noise; with no slip noise
-    the plant draws nothing more, and a body at rest draws nothing either, so how long a robot idles
-    never shifts its random stream.
+    the plant draws nothing more, and a body at rest draws nothing either, so how long a robot
+    idles never shifts its random stream.
 
     ``contact_model`` (``robot.contact.ContactModel``, set by ``robot.sim.SimRobot`` for a
     robot in a layout) stops the body where it first touches an obstacle; ``contact`` is
@@ -39,7 +40,7 @@ class Plant:
 
     def __init__(self, profile: RobotProfile, rng: np.random.Generator, true_pose: Pose,
                  driven_m: float = 0.0) -> None:
-        g, e = profile.geometry, profile.errors
+        g, e = profile.true_geometry, profile.errors
         mismatch = e.diameter_mismatch + e.diameter_mismatch_sigma * float(rng.standard_normal())
         scale = e.scale_error + e.scale_sigma * float(rng.standard_normal())
         worn = (1.0 + scale) * (1.0 - worn_fraction(e, driven_m))

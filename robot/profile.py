@@ -36,6 +36,25 @@ class Geometry:
 
 
 @dataclass(frozen=True, slots=True)
+class PlantGeometry:
+    """The true body's wheelbase and mm per pulse of each wheel before the ``[errors]`` act on
+    them (diameter mismatch, wheelbase error, wear): the optional table ``[plant]``. Absent,
+    the body is what the robot believes (``[geometry]``); an odometry calibration
+    (``workbench calibrate umbmark``) changes what the robot believes and declares here what
+    the body was, so the true plant stays what it was (docs/calibration.md)."""
+
+    wheelbase_mm: float
+    mm_per_pulse_left: float
+    mm_per_pulse_right: float
+
+    @classmethod
+    def of(cls, geometry: Geometry) -> PlantGeometry:
+        """The wheelbase and mm per pulse of ``geometry``."""
+        return cls(geometry.wheelbase_mm, geometry.mm_per_pulse_left,
+                   geometry.mm_per_pulse_right)
+
+
+@dataclass(frozen=True, slots=True)
 class Timing:
     """Control period tau and sonar period, in seconds."""
 
@@ -192,7 +211,9 @@ class FitRecord:
 @dataclass(frozen=True, slots=True)
 class RobotProfile:
     """Everything that describes one robot; see ``robot/profiles/ideal.toml``. ``fit``: what
-    its numbers were fitted to, None for a profile not fitted to data (``ideal``)."""
+    its numbers were fitted to, None for a profile not fitted to data (``ideal``).
+    ``plant``: the true body's geometry where it differs from what the robot believes
+    (``geometry``), None where it does not (:attr:`true_geometry`)."""
 
     name: str
     description: str
@@ -204,9 +225,10 @@ class RobotProfile:
     errors: ErrorModel
     measurement: Measurement
     fit: FitRecord | None = None
+    plant: PlantGeometry | None = None
 
     def with_errors(self, errors: ErrorModel) -> RobotProfile:
-        """The same robot with another error model."""
+        """The same robot with another error model (the true body's geometry kept)."""
         return dataclasses.replace(self, errors=errors)
 
     @property
@@ -228,6 +250,33 @@ class RobotProfile:
             self, sonar=dataclasses.replace(self.sonar, ring=tuple(ring),
                                             cone_half_angle_deg=first.cone_half_angle_deg),
             geometry=dataclasses.replace(self.geometry, sonar_offset_mm=first.x_mm))
+
+    @property
+    def true_geometry(self) -> PlantGeometry:
+        """The true body's wheelbase and mm per pulse before the ``[errors]``: ``plant``, or
+        what the robot believes (``geometry``) when the profile declares no other."""
+        return self.plant if self.plant is not None else PlantGeometry.of(self.geometry)
+
+    def error_free(self) -> RobotProfile:
+        """The ideal twin: no error source, and a body exactly as the robot believes it
+        (``plant`` dropped); the measurement model is kept."""
+        return dataclasses.replace(self, errors=ErrorModel.none(), plant=None)
+
+    def only(self, source: str) -> RobotProfile:
+        """This robot with one error source alone (``ErrorModel.only``, for ablations). A
+        declared true body (``plant``) counts as part of the source its keys belong to: the
+        wheels' mm per pulse to ``diameter``, the wheelbase to ``wheelbase``; with any other
+        source the body is what the robot believes."""
+        errors = self.errors.only(source)
+        if self.plant is None:
+            return dataclasses.replace(self, errors=errors)
+        believed, body = self.geometry, self.plant
+        wheels = body if source == "diameter" else PlantGeometry.of(believed)
+        base = body if source == "wheelbase" else PlantGeometry.of(believed)
+        plant = PlantGeometry(base.wheelbase_mm, wheels.mm_per_pulse_left,
+                              wheels.mm_per_pulse_right)
+        return dataclasses.replace(
+            self, errors=errors, plant=None if plant == PlantGeometry.of(believed) else plant)
 
 
 def _positive(v: float) -> str | None:
@@ -396,8 +445,30 @@ def _section(section: str, table: Any, rules: dict[str, Any], derived: set[str]
     return values
 
 
+_PLANT_RULES = {"wheelbase_mm": _positive, "mm_per_pulse_left": _positive,
+                "mm_per_pulse_right": _positive}
+"""The optional table ``[plant]`` (:class:`PlantGeometry`)."""
+
+
+def _plant(table: Any) -> PlantGeometry | None:
+    """The optional ``[plant]`` table, checked (every key required when it is there)."""
+    if table is None:
+        return None
+    if not isinstance(table, dict):
+        raise ProfileError("plant: must be a table [plant]")
+    extra = set(table) - set(_PLANT_RULES)
+    if extra:
+        raise ProfileError(f"plant.{sorted(extra)[0]}: unknown key")
+    values = {}
+    for key, rule in _PLANT_RULES.items():
+        if key not in table:
+            raise ProfileError(f"plant.{key}: missing")
+        values[key] = _field("plant", key, table[key], rule)
+    return PlantGeometry(**values)
+
+
 def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
-    unknown = set(data) - set(_SECTIONS) - {"name", "description", "fit"}
+    unknown = set(data) - set(_SECTIONS) - {"name", "description", "fit", "plant"}
     if unknown:
         raise ProfileError(f"unknown key {sorted(unknown)[0]!r}")
     name = data.get("name")
@@ -413,7 +484,7 @@ def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
     if not motion.speed_min_mm_s <= motion.speed_default_mm_s <= motion.speed_max_mm_s:
         raise ProfileError("motion.speed_default_mm_s: must lie between speed_min and speed_max")
     profile = RobotProfile(name=name, description=str(data.get("description", "")), **parts,
-                           fit=_fit_record(data.get("fit")))
+                           fit=_fit_record(data.get("fit")), plant=_plant(data.get("plant")))
     return profile.with_ring(ring) if ring else profile
 
 

@@ -1,4 +1,4 @@
-"""The ablation: the same trials with one error source at a time (``ErrorModel.only``), so a
+"""The ablation: the same trials with one error source at a time (``RobotProfile.only``), so a
 report can say which source drives which error (paper section 5's discussion, measured); and
 the measurement alone (the profile's ``[measurement]`` reading errors on a robot with no error
 source), which the robot source rows leave out."""
@@ -47,10 +47,9 @@ def ablation_jobs(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
     exact = Measurement(0.0, 0.0)
     for src in SOURCES:
         if src == "measurement":
-            only = dataclasses.replace(profile, errors=ErrorModel.none())
+            only = profile.error_free()
         else:
-            only = dataclasses.replace(profile, errors=profile.errors.only(src),
-                                       measurement=exact)
+            only = dataclasses.replace(profile.only(src), measurement=exact)
         count = 1 if draws_nothing(only.errors) and only.measurement == exact else n
         jobs += [Job(ablation_label(src, name), only, name, count, seed,
                      driven_m=(driven or {}).get(name, (0.0, 0.0))[0],

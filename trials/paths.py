@@ -139,11 +139,10 @@ def nominal_path_cm(profile: RobotProfile, maneuver: Maneuver) -> np.ndarray:
     the reference the runs' deviations are measured from."""
     import dataclasses
 
-    from robot.profile import ErrorModel, Measurement
+    from robot.profile import Measurement
     from trials.simrun import run_sim
 
-    ideal = dataclasses.replace(profile, errors=ErrorModel.none(),
-                                measurement=Measurement(0.0, 0.0))
+    ideal = dataclasses.replace(profile.error_free(), measurement=Measurement(0.0, 0.0))
     run = run_sim(ideal, maneuver, 0, 0, record=True)
     assert run.trace is not None
     return np.column_stack((run.trace["true_x_mm"], run.trace["true_y_mm"])) / 10.0

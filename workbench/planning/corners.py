@@ -110,10 +110,9 @@ def corner_deviation(profile: RobotProfile, turn_deg: float, exit_before_mm: flo
     from shapely.geometry import LineString
 
     from robot import commands as c
-    from robot.profile import ErrorModel
     from robot.sim import SimRobot
 
-    robot = SimRobot(profile.with_errors(ErrorModel.none()), np.random.default_rng(0),
+    robot = SimRobot(profile.error_free(), np.random.default_rng(0),
                      start_pose=(-LEG_MM, 0.0, 0.0))
     t = math.radians(turn_deg)
     end = (LEG_MM * math.cos(t), LEG_MM * math.sin(t))

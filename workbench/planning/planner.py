@@ -218,9 +218,7 @@ class _Planner:
         self.changes: list[str] = []
         self.radius = request.body_radius_mm
         self.clearance = request.clearance_mm
-        from robot.profile import ErrorModel
-
-        self.nominal = request.profile.with_errors(ErrorModel.none())
+        self.nominal = request.profile.error_free()
         self.shortest_mm = math.nan
         self.kept_low: set[int] = set()  # legs whose low clearance a split does not mend
 
