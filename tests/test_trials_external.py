@@ -75,3 +75,23 @@ def test_a_run_the_robot_cannot_finish_is_recorded_as_failed_and_the_next_run_go
     assert all("did not come to rest within 5 s" in (r.failure or "") for r in runs)
     assert all(r.seed is None and math.isnan(r.x_e_cm) for r in runs)
     assert handle.is_idle() and handle.pending() == 0  # CANCEL emptied what was queued
+
+
+
+def test_a_run_whose_robot_ends_in_error_is_failed_and_stop_at_failure_ends_the_runs_there():
+    from robot.commands import Logoff, Logon, Stop
+    from trials.external import run_sequence
+
+    fine = load_maneuver("straight")
+    refused = dataclasses.replace(fine, name="refused", commands=(
+        (1, Logon()), (1, Logoff()), (1, Stop(100.0, 0.0, 0.0))))  # logged off: STOP refused
+    handle = staying_robot("ideal", tells_truth=True)
+    runs = run_sequence(handle, [(fine, 0), (refused, 1), (fine, 2)],
+                        measure=lambda *_: pytest.fail("must not ask"), stop_at_failure=True)
+    assert [r.run for r in runs] == [0, 1]  # the third run was not made
+    assert runs[0].finished and not runs[1].finished
+    assert (runs[1].failure or "").startswith("the robot reported an error: ")
+    assert math.isnan(runs[1].x_e_cm)
+    again = run_sequence(handle, [(refused, 0), (fine, 1)],
+                         measure=lambda *_: pytest.fail("must not ask"))
+    assert [r.finished for r in again] == [False, True]  # without it, the next run goes on

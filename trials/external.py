@@ -8,11 +8,13 @@ Runs go one after the other in the robot's own time; nothing here is random (the
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from protocol.handle import RobotHandle
 from robot.commands import Cancel
+from robot.errors import LocomotionError
 from robot.frames import Pose
 from robot.units import pose_from_user
 from trials.errors import MeasurementError, TrialError
@@ -45,40 +47,57 @@ def run_external(handle: RobotHandle, maneuver: Maneuver, n: int, *, measure: Me
                  prepare: Prepare | None = None,
                  progress: Callable[[int, int], None] | None = None,
                  max_s: float = MAX_RUN_S) -> list[RunResult]:
-    """``n`` runs of ``maneuver`` on ``handle``'s robot.
+    """``n`` runs of ``maneuver`` on ``handle``'s robot (:func:`run_sequence`, run indexes
+    0 .. n - 1); every run is made, a failed one recorded and the trial goes on."""
+    return run_sequence(handle, [(maneuver, i) for i in range(n)], measure=measure,
+                        prepare=prepare, progress=progress, max_s=max_s)
+
+
+def run_sequence(handle: RobotHandle, plan: Sequence[tuple[Maneuver, int]], *,
+                 measure: Measure, prepare: Prepare | None = None,
+                 progress: Callable[[int, int], None] | None = None,
+                 max_s: float = MAX_RUN_S, stop_at_failure: bool = False) -> list[RunResult]:
+    """The runs of ``plan`` ((maneuver, run index), in order) on ``handle``'s robot.
 
     When the robot reports its true pose (the emulator), the run is measured from where the
     body truly stood when the run began to where it came to rest, replayed from the start pose
     (the emulator cannot be put down again, so there is no placement error); otherwise
     ``measure`` asks for the end pose. ``seed`` of each result is None (the robot's randomness
-    is its own). A run that does not come to rest within ``max_s`` is recorded as failed (the
-    robot is sent CANCEL, which empties its FIFO and stops it) and the trial goes on.
+    is its own). A run that does not come to rest within ``max_s``, or whose robot ends in
+    ERROR (it refused a command, its link was lost), is recorded as failed (the robot is sent
+    CANCEL, which empties its FIFO and stops it); then the next run goes on, or with
+    ``stop_at_failure`` the runs end there (the failed one last).
     """
-    results = []
-    for i in range(n):
-        if prepare is not None:
-            prepare(maneuver, i)
-        handle.advance(handle.is_idle, max_s)
-        true_start = handle.latest().true
-        try:
-            execute(handle, maneuver.commands, max_s)
-        except TrialError as exc:
-            handle.send_fast(Cancel())
-            state = handle.latest()
-            results.append(failed_run(maneuver.name, i, None, str(exc),
-                                      state.true or state.estimated, state.estimated,
-                                      math.nan))
-            if progress:
-                progress(i + 1, n)
-            continue
-        state = handle.latest()
-        if true_start is not None and state.true is not None:
-            end = relative_end_pose(maneuver.start_pose, true_start, state.true)
-        else:
-            end = measure(maneuver, i)
-        x_e, y_e, t_e = end_errors(maneuver.target_pose, end)
-        results.append(RunResult(maneuver.name, i, None, x_e, y_e, t_e, end,
-                                 state.estimated, math.nan))
+    results: list[RunResult] = []
+    for done, (maneuver, i) in enumerate(plan, start=1):
+        results.append(_one_run(handle, maneuver, i, measure, prepare, max_s))
         if progress:
-            progress(i + 1, n)
+            progress(done, len(plan))
+        if stop_at_failure and not results[-1].finished:
+            break
     return results
+
+
+def _one_run(handle: RobotHandle, maneuver: Maneuver, i: int, measure: Measure,
+             prepare: Prepare | None, max_s: float) -> RunResult:
+    if prepare is not None:
+        prepare(maneuver, i)
+    handle.advance(handle.is_idle, max_s)
+    true_start = handle.latest().true
+    try:
+        execute(handle, maneuver.commands, max_s)
+        state = handle.latest()
+        if state.error is not None:
+            raise TrialError(f"the robot reported an error: {state.error}")
+    except TrialError as exc:
+        with contextlib.suppress(LocomotionError):  # a lost link cannot take the CANCEL
+            handle.send_fast(Cancel())
+        state = handle.latest()
+        return failed_run(maneuver.name, i, None, str(exc), state.true or state.estimated,
+                          state.estimated, math.nan)
+    if true_start is not None and state.true is not None:
+        end = relative_end_pose(maneuver.start_pose, true_start, state.true)
+    else:
+        end = measure(maneuver, i)
+    x_e, y_e, t_e = end_errors(maneuver.target_pose, end)
+    return RunResult(maneuver.name, i, None, x_e, y_e, t_e, end, state.estimated, math.nan)
