@@ -15,3 +15,8 @@ class ManeuverError(TrialError):
 
 class MeasurementError(TrialError):
     """An end pose could not be measured (a typed measurement is malformed, no true pose)."""
+
+
+class CalibrationError(TrialError):
+    """An odometry calibration cannot go on (a run did not come back, the return errors make
+    no square of the model); nothing is written."""

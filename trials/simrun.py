@@ -100,16 +100,20 @@ def not_at_rest_message(where: Pose, flags: int, max_s: float) -> str:
 
 def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int,
             record: bool = False, obstacles: Obstacles | None = None,
-            max_s: float | None = None, driven_m: float = 0.0) -> RunResult:
+            max_s: float | None = None, driven_m: float = 0.0, stream: int | None = None
+            ) -> RunResult:
     """Run ``maneuver`` once on a simulated robot; the run's randomness comes from
     (seed, maneuver, run index); ``driven_m``: metres the robot's wheels rolled before
-    (wheel wear, ``trials.wearplan``). The end pose is measured relative to the start marks
+    (wheel wear, ``trials.wearplan``). ``stream``: the index of the run's random stream when
+    it is not ``run_index`` (another set of draws for a robot in the same state of wear).
+    The end pose is measured relative to the start marks
     (:func:`trials.measure.relative_end_pose`: where the body was truly put down), then
     read with the profile's ``[measurement]`` errors.
     A run not at rest within ``max_s`` simulated seconds (default :data:`MAX_RUN_S`) is
     returned as failed (``failure`` says where it stands and why), not raised."""
-    robot = SimRobot(profile, run_rng(seed, maneuver.name, run_index), maneuver.start_pose,
-                     driven_m=driven_m, record=record, obstacles=obstacles)
+    rng = run_rng(seed, maneuver.name, run_index if stream is None else stream)
+    robot = SimRobot(profile, rng, maneuver.start_pose, driven_m=driven_m, record=record,
+                     obstacles=obstacles)
     failure = None
     try:
         execute(SimHandle(1, robot), maneuver.commands, MAX_RUN_S if max_s is None else max_s)

@@ -1,0 +1,156 @@
+"""`workbench calibrate umbmark` in process: the calibrated profile, the report before and
+after, Table 2 on the calibrated profile, and bad input refused in one line with nothing
+written."""
+
+from __future__ import annotations
+
+import json
+import sys
+import tomllib
+from dataclasses import dataclass
+
+import pytest
+
+from robot.profile import load_profile
+from workbench.cli import main
+
+
+@dataclass
+class Done:
+    exit_code: int
+    stdout: str
+    stderr: str
+
+    @property
+    def output(self) -> str:
+        return self.stdout + self.stderr
+
+
+def workbench(*args: str) -> Done:
+    """The command line in this process, through its one error boundary (``cli.main``)."""
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    argv = sys.argv
+    sys.argv = ["workbench", *args]
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                pytest.raises(SystemExit) as ended:
+            main()
+    finally:
+        sys.argv = argv
+    code = ended.value.code
+    return Done(code if isinstance(code, int) else 0 if code is None else 1, out.getvalue(),
+                err.getvalue())
+
+
+def calibrate(*args: str) -> Done:
+    return workbench("calibrate", "umbmark", *args)
+
+
+@pytest.fixture(scope="module")
+def calibrated(tmp_path_factory):
+    """One small calibration of the paper robot: a 2 m square, 2 runs each way."""
+    where = tmp_path_factory.mktemp("umbmark")
+    out = where / "cal.toml"
+    done = calibrate("--out", str(out), "--reports", str(where / "rep"), "--side", "200",
+                     "--n", "2", "--table2-n", "3", "--seed", "1")
+    assert done.exit_code == 0, done.output
+    return where, out, done.output
+
+
+def test_the_calibrated_profile_corrects_the_odometry_and_keeps_the_true_body(calibrated):
+    where, out, _ = calibrated
+    paper, cal = load_profile("paper"), load_profile(out)
+    assert cal.true_geometry == paper.true_geometry  # [plant]: the body it was
+    assert cal.errors == paper.errors and cal.measurement == paper.measurement
+    g = cal.geometry
+    assert g.mm_per_pulse_right > 1.0 > g.mm_per_pulse_left  # the right wheel is the larger
+    assert g.wheelbase_mm < 200.0  # the true wheelbase is shorter
+    numbers = json.loads((where / "rep" / "umbmark-cal.json").read_text())
+    assert numbers["corrected"]["wheelbase_mm"] == g.wheelbase_mm
+    assert numbers["found"]["e_d"] == pytest.approx(g.mm_per_pulse_right / g.mm_per_pulse_left)
+    text = out.read_text()
+    assert text.startswith("# Odometry calibrated by UMBmark")
+    assert "workbench calibrate umbmark --robot 1=sim --profile paper --side 200 --n 2 " \
+           "--seed 1 --table2-n 3 --out" in text
+    assert "[fit]" not in tomllib.loads(text)
+
+
+def test_the_report_has_both_tests_the_derivation_and_table_2_before_and_after(calibrated):
+    where, _, output = calibrated
+    rep = where / "rep"
+    assert {p.name for p in rep.iterdir()} == {f"umbmark-cal.{s}" for s in
+                                               ("md", "html", "json", "png", "svg")}
+    numbers = json.loads((rep / "umbmark-cal.json").read_text())
+    before, after = numbers["before"], numbers["after"]
+    assert after["e_max_syst_cm"] < before["e_max_syst_cm"]
+    assert len(before["cw"]["runs"]) == len(after["ccw"]["runs"]) == 2
+    assert numbers["systematic"]["after_e_max_syst_cm"] < \
+        numbers["systematic"]["before_e_max_syst_cm"] / 3
+    cells = numbers["table2"]
+    assert len(cells) == 24
+    lane_y = next(c for c in cells if (c["maneuver"], c["error"], c["stat"]) ==
+                  ("lane-change", "y_e_cm", "mean"))
+    assert lane_y["after"] < lane_y["before"] / 2  # unequal wheels drove it
+    md = (rep / "umbmark-cal.md").read_text()
+    for part in ("## Return position errors", "## What the test found",
+                 "## The corrected odometry", "## Table 2 after calibration", "## Every run",
+                 "![return position errors"):
+        assert part in md
+    assert md.count(" | shrinks |") + md.count(" | grows |") + md.count(" | same |") == 24
+    assert "E_max,syst" in output and "calibrated profile:" in output
+    assert f"{rep / 'umbmark-cal.md'}" in output
+
+
+def test_table_2_runs_on_the_calibrated_profile(calibrated, tmp_path):
+    _, out, _ = calibrated
+    done = workbench("trial", "all", "--profile", str(out), "--n", "2", "--no-ablation",
+                     "--json", "--out", str(tmp_path))
+    assert done.exit_code == 0, done.output
+    stats = json.loads(done.stdout)
+    assert set(stats) == {"straight", "left-turn", "u-turn", "lane-change"}
+    md = (tmp_path / "trial-all.md").read_text()
+    assert "paper-umbmark" in md and "in-sample" not in md
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--n", "1"], "--n 1: UMBmark needs at least 2 runs each way"),
+    (["--side", "5"], "--side 5: the square's side must be between 20 and 3000 cm"),
+    (["--side", "nan"], "--side nan: the square's side must be between"),
+    (["--start", "dock"], "--start 'dock' names a layout pose: give --layout FILE too"),
+    (["--table2-n", "-1"], "--table2-n -1: must be a whole number 0 or more"),
+])
+def test_bad_options_are_refused_in_one_line_before_anything_runs(tmp_path, args, message):
+    out = tmp_path / "cal.toml"
+    done = calibrate("--out", str(out), "--reports", str(tmp_path / "rep"), *args)
+    assert done.exit_code in (1, 2)
+    assert message in done.output and "Traceback" not in done.output
+    assert not out.exists() and not (tmp_path / "rep").exists()
+
+
+@pytest.mark.parametrize("name", ["cal.txt", "folder", "missing/cal.toml"])
+def test_an_output_that_cannot_be_a_profile_file_is_refused(tmp_path, name):
+    (tmp_path / "folder").mkdir()
+    done = calibrate("--out", str(tmp_path / name), "--reports", str(tmp_path / "rep"))
+    assert done.exit_code == 2 and f"--out {tmp_path / name}" in done.output
+    assert not (tmp_path / "rep").exists()
+
+
+def test_a_square_that_does_not_fit_the_layout_is_refused_naming_what_it_meets(tmp_path):
+    layout = tmp_path / "room.json"
+    layout.write_text(json.dumps({
+        "format": "workbench-layout", "version": 1, "units": "cm",
+        "items": [{"id": 1, "type": "pose", "name": "start", "x_cm": 0.0, "y_cm": 0.0,
+                   "theta_deg": 0.0},
+                  {"id": 2, "type": "circle", "x_cm": 200.0, "y_cm": 430.0,
+                   "radius_cm": 10.0}]}))  # 20 cm above the counter-clockwise square's top
+    out = tmp_path / "cal.toml"
+    done = calibrate("--out", str(out), "--reports", str(tmp_path / "rep"), "--layout",
+                     str(layout), "--n", "2")
+    assert done.exit_code == 1
+    assert "the counter-clockwise square from pose 'start' passes" in done.output
+    assert "item #2 (circle)" in done.output and "a smaller --side or another --start" in \
+        done.output
+    assert not out.exists() and not (tmp_path / "rep").exists()
