@@ -138,3 +138,17 @@ def test_the_kernel_reads_the_same_numbers_from_a_stream_one_at_a_time_or_in_a_b
     block = b.standard_normal(14)
     block[4:] = np.abs(block[4:])
     assert np.array_equal(np.array(singles), block)
+
+
+def test_a_robot_whose_odometry_believes_other_wheels_than_its_body_has_matches():
+    """A calibrated profile: [geometry] (what the executive believes) apart from [plant] (the
+    body the plant moves); the kernel must take each from its own table."""
+    from trials.umbmark.square import square_maneuver
+
+    believes = dataclasses.replace(PAPER, plant=PAPER.true_geometry,
+                                   geometry=dataclasses.replace(
+                                       PAPER.geometry, mm_per_pulse_left=0.9992,
+                                       mm_per_pulse_right=1.0008, wheelbase_mm=198.3))
+    square = [cmd for _, cmd in square_maneuver(100.0, "ccw").commands]
+    assert_same_runs([believes, PAPER, believes], [square] * 3, [1, 2, 3],
+                     [(0.0, 0.0, 0.0)] * 3, run_index=[0, 4, 9], max_s=60.0)

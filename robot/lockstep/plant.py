@@ -61,10 +61,11 @@ class BatchPlant:
         mismatch = (col(lambda p: p.errors.diameter_mismatch)
                     + col(lambda p: p.errors.diameter_mismatch_sigma) * mismatch_draws)
         self.diameter_mismatch = mismatch
-        left = col(lambda p: p.geometry.mm_per_pulse_left) * worn * (1.0 - 0.5 * mismatch)
-        right = col(lambda p: p.geometry.mm_per_pulse_right) * worn * (1.0 + 0.5 * mismatch)
+        left = col(lambda p: p.true_geometry.mm_per_pulse_left) * worn * (1.0 - 0.5 * mismatch)
+        right = col(lambda p: p.true_geometry.mm_per_pulse_right) * worn * (1.0 + 0.5 * mismatch)
         self.mm_per_pulse = np.stack([np.broadcast_to(left, (n,)), np.broadcast_to(right, (n,))])
-        self.wheelbase_mm = col(lambda p: p.geometry.wheelbase_mm + p.errors.wheelbase_error_mm)
+        self.wheelbase_mm = col(lambda p: p.true_geometry.wheelbase_mm
+                                + p.errors.wheelbase_error_mm)
         self.period_s = period_s
         self._per_accel = col(lambda p: p.errors.slip_per_accel_s2)
         self._accel_sigma = col(lambda p: p.errors.slip_accel_sigma_s2)
