@@ -104,15 +104,24 @@ def test_the_report_has_both_tests_the_derivation_and_table_2_before_and_after(c
     assert f"{rep / 'umbmark-cal.md'}" in output
 
 
-def test_table_2_runs_on_the_calibrated_profile(calibrated, tmp_path):
+def test_table_2_and_its_ablation_run_on_the_calibrated_profile(calibrated):
+    """What `workbench trial all --profile calibrated.toml` runs (the library, without its
+    figures): every maneuver, and an ablation whose diameter and wheelbase rows are the
+    residuals of the calibrated odometry."""
+    from trials.maneuvers import MANEUVER_NAMES
+    from trials.trial import run_trial_set
+
     _, out, _ = calibrated
-    done = workbench("trial", "all", "--profile", str(out), "--n", "2", "--no-ablation",
-                     "--json", "--out", str(tmp_path))
-    assert done.exit_code == 0, done.output
-    stats = json.loads(done.stdout)
-    assert set(stats) == {"straight", "left-turn", "u-turn", "lane-change"}
-    md = (tmp_path / "trial-all.md").read_text()
-    assert "paper-umbmark" in md and "in-sample" not in md
+    paper, cal = load_profile("paper"), load_profile(out)
+    before, after = (run_trial_set(p, MANEUVER_NAMES, 3, 0, record_first=0)
+                     for p in (paper, cal))
+    assert set(after.summary) == set(MANEUVER_NAMES)
+    assert all(after.summary[m]["n"] == 3 for m in MANEUVER_NAMES)
+    assert after.record is not None and after.record.sample is None  # fitted to nothing
+    for source in ("diameter", "wheelbase"):  # the calibration shrinks these rows' errors
+        was = before.ablation[source]["lane-change"]["y_e_cm"]["rms"]
+        now = after.ablation[source]["lane-change"]["y_e_cm"]["rms"]
+        assert now < was, (source, was, now)
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -121,6 +130,9 @@ def test_table_2_runs_on_the_calibrated_profile(calibrated, tmp_path):
     (["--side", "nan"], "--side nan: the square's side must be between"),
     (["--start", "dock"], "--start 'dock' names a layout pose: give --layout FILE too"),
     (["--table2-n", "-1"], "--table2-n -1: must be a whole number 0 or more"),
+    (["--engine", "fast"], "--engine fast: must be one of auto, scalar, batch"),
+    (["--engine", "batch", "--robot", "1=serial:/dev/null"],
+     "--engine batch: the kernel simulates robots; --robot 1=serial:/dev/null is not"),
 ])
 def test_bad_options_are_refused_in_one_line_before_anything_runs(tmp_path, args, message):
     out = tmp_path / "cal.toml"
@@ -154,3 +166,14 @@ def test_a_square_that_does_not_fit_the_layout_is_refused_naming_what_it_meets(t
     assert "item #2 (circle)" in done.output and "a smaller --side or another --start" in \
         done.output
     assert not out.exists() and not (tmp_path / "rep").exists()
+
+
+def test_more_runs_than_the_wheels_hold_steady_warn_before_the_runs(tmp_path):
+    done = calibrate("--out", str(tmp_path / "cal.toml"), "--reports", str(tmp_path), "--side",
+                     "20", "--n", "30", "--table2-n", "0")
+    assert done.exit_code == 0, done.output
+    assert done.stderr.splitlines()[0] == (
+        "workbench: warning: --n 30: the test's 60 runs wear the wheels of profile 'paper' by "
+        "0.55% of their mm per pulse from the first run to the last, more than the 0.5% "
+        "within which the robot holds steady: the calibration measures their average")
+    assert "Table 2" not in done.stdout  # skipped

@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import itertools
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,13 +25,14 @@ from robot.telemetry import INDEX
 from trials.errors import TrialError
 from trials.maneuvers import load_maneuver
 from trials.measure import end_errors_of, measured_end_poses, relative_end_poses
-from trials.seeds import run_rngs
+from trials.seeds import run_rng, run_rngs
 from trials.simrun import TRACE_COLUMNS, RunResult, failed_run, not_at_rest_message
 
 if TYPE_CHECKING:
     from robot.frames import Pose
-    from robot.profile import RobotProfile
+    from robot.profile import Measurement, RobotProfile
     from trials.batch import Job
+    from trials.maneuvers import Maneuver
 
 ENGINES: tuple[str, ...] = ("auto", "scalar", "batch")
 """``auto``: the kernel for the maneuvers it covers with at least :data:`LOCKSTEP_FROM`
@@ -173,27 +175,75 @@ def _results(job: Job, lo: int, hi: int, out: Outcome, first: int, max_s: float
     measured as ``run_sim`` measures (each run's child stream), or failed as it fails."""
     part = slice(first, first + hi - lo)
     children = run_rngs(job.seed, job.maneuver, np.arange(lo, hi), (0,))
+    return _measured(out, part, [job.maneuver] * (hi - lo), list(range(lo, hi)),
+                     [job.seed] * (hi - lo), children, job.profile.measurement,
+                     load_maneuver(job.maneuver), max_s)
+
+
+def _measured(out: Outcome, part: slice, names: list[str], runs: list[int], seeds: list[int],
+              children: Sequence[np.random.Generator], measurement: Measurement,
+              maneuver: Maneuver, max_s: float) -> list[RunResult]:
+    """RunResults of the fleet rows ``part`` (one name, run number, seed and child stream
+    each; one measurement model, and one maneuver's start and target, for all of them):
+    measured from where each body was truly put down, as ``run_sim`` measures."""
+    first = part.start
     failed = out.failed[part]
     normals = np.array([np.full(3, np.nan) if f else c.standard_normal(3)
                         for c, f in zip(children, failed.tolist(), strict=True)]).reshape(-1, 3)
     assert out.true_start is not None
-    relative = relative_end_poses(load_maneuver(job.maneuver).start_pose,
-                                  out.true_start[part], out.true_end[part])
-    measured = measured_end_poses(relative, job.profile.measurement, normals)
-    errors = end_errors_of(load_maneuver(job.maneuver).target_pose, measured)
-    runs = []
+    relative = relative_end_poses(maneuver.start_pose, out.true_start[part],
+                                  out.true_end[part])
+    measured = measured_end_poses(relative, measurement, normals)
+    errors = end_errors_of(maneuver.target_pose, measured)
+    results = []
     for k, (e, t, est, time_s, m, fail) in enumerate(zip(
             errors.tolist(), out.true_end[part].tolist(), out.estimated_end[part].tolist(),
             out.time_s[part].tolist(), measured.tolist(), failed.tolist(), strict=True)):
         trace = _trace(out.telemetry.get(first + k))
         if fail:
             reason = not_at_rest_message(tuple(t), int(out.failed_flags[first + k]), max_s)
-            runs.append(failed_run(job.maneuver, lo + k, job.seed, reason, tuple(t),
-                                   tuple(est), time_s, trace))
+            results.append(failed_run(names[k], runs[k], seeds[k], reason, tuple(t),
+                                      tuple(est), time_s, trace))
         else:
-            runs.append(RunResult(job.maneuver, lo + k, job.seed, e[0], e[1], e[2], tuple(t),
-                                  tuple(est), time_s, trace, tuple(m)))
-    return runs
+            results.append(RunResult(names[k], runs[k], seeds[k], e[0], e[1], e[2], tuple(t),
+                                     tuple(est), time_s, trace, tuple(m)))
+    return results
+
+
+@dataclass(frozen=True)
+class FleetRun:
+    """One run of :func:`run_fleet`: what ``run_sim(profile, maneuver, seed, run_index,
+    driven_m=driven_m, stream=stream)`` would run (``stream``: the index of its random
+    stream; ``driven_m``: metres its wheels rolled before, for the wear)."""
+
+    profile: RobotProfile
+    maneuver: Maneuver
+    seed: int
+    run_index: int
+    stream: int
+    driven_m: float = 0.0
+
+
+def run_fleet(runs: Sequence[FleetRun], max_s: float) -> list[RunResult]:
+    """Carry out ``runs`` in one lockstep fleet, each returned as ``run_sim`` returns it
+    (without telemetry), in order; for maneuvers that are not the trials' own (any command
+    stream the kernel covers; raises NotCovered for one it does not)."""
+    programs: dict[int, Program] = {}
+    for r in runs:
+        if id(r.maneuver) not in programs:
+            programs[id(r.maneuver)] = compile_program(cmd for _, cmd in r.maneuver.commands)
+    fleet = Lockstep([r.profile for r in runs], [programs[id(r.maneuver)] for r in runs],
+                     [run_rng(r.seed, r.maneuver.name, r.stream) for r in runs],
+                     np.array([r.maneuver.start_pose for r in runs]).reshape(-1, 3),
+                     np.array([r.driven_m for r in runs], np.float64), max_s=max_s,
+                     issue_ahead=OUTBOX_HIGH_WATER)
+    out = fleet.run()
+    results: list[RunResult] = []
+    for k, r in enumerate(runs):  # each run's own measurement model and target
+        results += _measured(out, slice(k, k + 1), [r.maneuver.name], [r.run_index],
+                             [r.seed], [run_rng(r.seed, r.maneuver.name, r.stream).spawn(1)[0]],
+                             r.profile.measurement, r.maneuver, max_s)
+    return results
 
 
 def _trace(table: np.ndarray | None) -> dict[str, np.ndarray] | None:

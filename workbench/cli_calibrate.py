@@ -20,6 +20,7 @@ import typer
 from workbench.cli import app, fail
 
 if TYPE_CHECKING:
+    from robot.profile import RobotProfile
     from trials.umbmark.calibration import Calibration
 
 calibrate_app = typer.Typer(
@@ -81,6 +82,10 @@ def umbmark(
         "robots; 0 skips).")] = 30,
     json_out: Annotated[bool, typer.Option("--json", help="Print one JSON object: every "
                                            "number.")] = False,
+    engine: Annotated[str, typer.Option(
+        help="Simulation engine: auto (the lockstep kernel where it covers the runs, "
+        "scalar robots elsewhere), scalar, or batch (the kernel, or an error where it cannot "
+        "run). The runs are the same on every engine.")] = "auto",
 ) -> None:
     """Drive the UMBmark square n times each way, derive E_d and E_b, write a profile with
     corrected odometry constants to --out, run the test again on it (simulated robots), and
@@ -90,6 +95,7 @@ def umbmark(
     from robot.profile import load_profile
     from robot.profile_text import profile_toml
     from trials.errors import TrialError
+    from trials.lockstep_runs import ENGINES
     from trials.umbmark.calibration import calibrate_measured, calibrate_simulated
     from trials.umbmark.report import report_json, report_stem, write_report
     from trials.umbmark.runs import check_runs
@@ -99,6 +105,11 @@ def umbmark(
     from workbench.runner import parse_robot_spec
 
     _, spec = parse_robot_spec(robot)
+    if engine not in ENGINES:
+        raise UsageError(f"--engine {engine}: must be one of {', '.join(ENGINES)}")
+    if engine == "batch" and spec != "sim":
+        raise UsageError(f"--engine batch: the kernel simulates robots; --robot {robot} is "
+                         "not simulated")
     check.seed(seed)
     check.count(table2_n, "--table2-n")
     _check_out(out)
@@ -107,6 +118,8 @@ def umbmark(
     check_side(side)
     check_runs(n)
     prof = load_profile(profile)
+    if spec == "sim":
+        _warn_wear(prof, n)
     room = None
     if layout is not None:
         from workbench.umbmark_layout import square_room
@@ -122,7 +135,8 @@ def umbmark(
     try:
         if spec == "sim":
             cal = calibrate_simulated(prof, side, n, seed, obstacles=room,
-                                      table2_runs=table2_n, step=None if json_out else _step)
+                                      table2_runs=table2_n, engine=engine,
+                                      step=None if json_out else _step)
         else:
             from workbench.umbmark_serial import run_serial_test
 
@@ -136,6 +150,20 @@ def umbmark(
                                "report": [str(f) for f in files]}, allow_nan=False))
         return
     _print(cal, out, files)
+
+
+def _warn_wear(prof: RobotProfile, n: int) -> None:
+    """Say before the runs when the test's 2n runs wear the simulated wheels beyond what
+    holds steady (robot.wear, as ``workbench trial`` warns)."""
+    from robot.wear import STEADY_WEAR, forecast
+
+    f = forecast(prof.errors, 2 * n)
+    if not f.steady:
+        typer.echo(f"workbench: warning: --n {n}: the test's {2 * n} runs wear the wheels of "
+                   f"profile {prof.name!r} by {100 * f.change:.2f}% of their mm per pulse "
+                   f"from the first run to the last, more than the {100 * STEADY_WEAR:g}% "
+                   "within which the robot holds steady: the calibration measures their "
+                   "average", err=True)
 
 
 def _step(what: str) -> None:

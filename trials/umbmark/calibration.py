@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from robot.profile import Measurement, PlantGeometry, RobotProfile
 from robot.sonar import Obstacles
 from trials.umbmark.model import Derivation, corrected_geometry, derive, true_factors
-from trials.umbmark.runs import SquareTest, run_simulated
+from trials.umbmark.runs import SquareTest, run_simulated_tests
 from trials.umbmark.table2 import CellChange, table2_change
 
 Step = Callable[[str], None]
@@ -88,29 +88,29 @@ class Calibration:
 
 def calibrate_simulated(profile: RobotProfile, side_cm: float, n: int, seed: int, *,
                         obstacles: Obstacles | None = None, table2_runs: int = 30,
-                        step: Step | None = None) -> Calibration:
-    """The whole calibration on simulated robots of ``profile``: the test (seeded ``seed``),
-    the derivation and the calibrated profile, the test again on it (other draws, the same
-    states of wear: ``run_simulated``'s ``streams_from``), both systematic twins, and
-    Table 2 before and after (``table2_runs`` runs of each maneuver, 0 to skip)."""
+                        engine: str = "auto", step: Step | None = None) -> Calibration:
+    """The whole calibration on simulated robots of ``profile``: the test (seeded ``seed``)
+    with its systematic twin, the derivation and the calibrated profile, the test again on
+    it (other draws, the same states of wear: ``run_simulated``'s ``streams_from``) with its
+    twin, and Table 2 before and after (``table2_runs`` runs of each maneuver, 0 to skip).
+    ``engine``: as ``trials.umbmark.runs.run_simulated_tests``."""
     say = step or (lambda _what: None)
     say("the test")
-    before = run_simulated(profile, side_cm, n, seed, obstacles=obstacles)
+    before, twin_before = run_simulated_tests(
+        [(profile, 0), (systematic_twin(profile), 0)], side_cm, n, seed, obstacles=obstacles,
+        engine=engine)
     d = derive_from(before, profile)
     calibrated = calibrated_profile(profile, d)
     say("the test again, calibrated")
-    after = run_simulated(calibrated, side_cm, n, seed, streams_from=2 * n,
-                          obstacles=obstacles)
-    say("the systematic errors alone")
-    twins = (run_simulated(systematic_twin(profile), side_cm, n, seed, obstacles=obstacles),
-             run_simulated(systematic_twin(calibrated), side_cm, n, seed,
-                           obstacles=obstacles))
+    after, twin_after = run_simulated_tests(
+        [(calibrated, 2 * n), (systematic_twin(calibrated), 0)], side_cm, n, seed,
+        obstacles=obstacles, engine=engine)
     table2 = None
     if table2_runs:
         say("Table 2 before and after")
-        table2 = table2_change(profile, calibrated, table2_runs, seed)
-    return Calibration(profile, calibrated, before, d, after, true_factors(profile), twins,
-                       table2, seed)
+        table2 = table2_change(profile, calibrated, table2_runs, seed, engine=engine)
+    return Calibration(profile, calibrated, before, d, after, true_factors(profile),
+                       (twin_before, twin_after), table2, seed)
 
 
 def calibrate_measured(profile: RobotProfile, before: SquareTest) -> Calibration:

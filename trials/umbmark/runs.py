@@ -26,7 +26,7 @@ from robot.errors import LocomotionError
 from robot.frames import Pose
 from robot.profile import RobotProfile
 from robot.sonar import Obstacles
-from trials.errors import CalibrationError
+from trials.errors import CalibrationError, TrialError
 from trials.external import Measure, Prepare, run_sequence
 from trials.maneuvers import Maneuver
 from trials.simrun import MAX_RUN_S, RunResult, run_sim
@@ -135,17 +135,46 @@ def square_test(results: Sequence[RunResult], side_cm: float, n: int, measured_b
 
 
 def run_simulated(profile: RobotProfile, side_cm: float, n: int, seed: int, *,
-                  streams_from: int = 0, obstacles: Obstacles | None = None) -> SquareTest:
+                  streams_from: int = 0, obstacles: Obstacles | None = None,
+                  engine: str = "auto") -> SquareTest:
     """The test on simulated robots of ``profile`` (see the module), seeded ``seed``. Run k
     draws from the random stream ``streams_from + k`` of its direction: the test after a
     calibration takes other draws (``streams_from = 2n``) for a robot in the same states of
     wear (run k has driven k runs before, in both tests)."""
-    limit = time_limit_s(profile, side_cm)
-    results = [run_sim(profile, m, seed, i, obstacles=obstacles, max_s=limit,
-                       stream=streams_from + i)
-               for m, i in run_plan(side_cm, n)]
-    return square_test(results, side_cm, n, "simulated: the true end pose with the "
-                       "profile's [measurement] reading errors", truth=True)
+    return run_simulated_tests([(profile, streams_from)], side_cm, n, seed,
+                               obstacles=obstacles, engine=engine)[0]
+
+
+def run_simulated_tests(tests: Sequence[tuple[RobotProfile, int]], side_cm: float, n: int,
+                        seed: int, *, obstacles: Obstacles | None = None,
+                        engine: str = "auto") -> list[SquareTest]:
+    """Several tests (profile, streams_from) of :func:`run_simulated` at once: on the
+    lockstep kernel, all in one fleet, where it covers them (no sonar, that is no
+    ``obstacles``) and, under ``engine`` "auto", there are at least
+    ``trials.lockstep_runs.LOCKSTEP_FROM`` runs; else on scalar robots, one after the other
+    (``engine`` "scalar"; "batch" forces the kernel, a TrialError with obstacles). The runs
+    are the same on both engines."""
+    from trials.lockstep_runs import ENGINES, LOCKSTEP_FROM, FleetRun, run_fleet
+
+    if engine not in ENGINES:
+        raise TrialError(f"--engine {engine}: must be one of {', '.join(ENGINES)}")
+    if engine == "batch" and obstacles is not None:
+        raise TrialError("the batch engine cannot run the square in a layout: the kernel has "
+                         "no sonar; use the scalar engine")
+    plan = run_plan(side_cm, n)
+    limit = max(time_limit_s(p, side_cm) for p, _ in tests)
+    runs = [FleetRun(p, m, seed, i, start + i) for p, start in tests for m, i in plan]
+    kernel = obstacles is None and (engine == "batch" or (
+        engine == "auto" and len(runs) >= LOCKSTEP_FROM))
+    if kernel:
+        results = run_fleet(runs, limit)
+    else:
+        results = [run_sim(r.profile, r.maneuver, seed, r.run_index, obstacles=obstacles,
+                           max_s=limit, stream=r.stream) for r in runs]
+    how = "simulated: the true end pose with the profile's [measurement] reading errors"
+    size = len(plan)
+    return [square_test(results[k * size:(k + 1) * size], side_cm, n, how, truth=True)
+            for k in range(len(tests))]
 
 
 def run_on_handle(handle: RobotHandle, side_cm: float, n: int, *, measure: Measure,

@@ -62,14 +62,14 @@ def change_summary(cells: list[CellChange]) -> str:
     return f"of {len(cells)} cells, " + ", ".join(parts)
 
 
-def table2_change(before: RobotProfile, after: RobotProfile, n: int, seed: int
-                  ) -> list[CellChange]:
+def table2_change(before: RobotProfile, after: RobotProfile, n: int, seed: int,
+                  engine: str = "auto") -> list[CellChange]:
     """The 24 cells of Table 2 with ``n`` runs of each maneuver seeded ``seed`` on both
-    profiles (one batch of runs, no ablation), in the paper's order."""
+    profiles (one batch of runs on ``engine``, no ablation), in the paper's order."""
     jobs = [Job(f"{phase}:{name}", profile, name, n, seed)
             for phase, profile in (("before", before), ("after", after))
             for name in MANEUVER_NAMES]
-    results = run_jobs(jobs)
+    results = run_jobs(jobs, engine=engine)
     rows = {}
     for phase in ("before", "after"):
         runs = [r for name in MANEUVER_NAMES for r in results[f"{phase}:{name}"]]
