@@ -9,22 +9,12 @@ from __future__ import annotations
 import sys
 from typing import TYPE_CHECKING
 
+from workbench.trial_serial import _ask  # the operator is asked as a serial trial asks
+
 if TYPE_CHECKING:
     from robot.frames import Pose
     from trials.maneuvers import Maneuver
     from trials.umbmark.runs import SquareTest
-
-
-def _ask(question: str) -> str:
-    """Ask on stderr, read one line from stdin (stdout stays for the results)."""
-    from trials.errors import MeasurementError
-
-    sys.stderr.write(f"{question}: ")
-    sys.stderr.flush()
-    line = sys.stdin.readline()
-    if not line:
-        raise MeasurementError("no answer: stdin ended while asking for a measurement")
-    return line.strip()
 
 
 def _label(m: Maneuver, i: int, n: int) -> str:
