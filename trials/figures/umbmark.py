@@ -67,11 +67,14 @@ def limits(panels: list[ReturnPoints]) -> tuple[tuple[float, float], tuple[float
 
 
 @styled
-def umbmark_figure(before: ReturnPoints, after: ReturnPoints | None, title: str) -> Figure:
+def umbmark_figure(before: ReturnPoints, after: ReturnPoints | None,
+                   title: tuple[str, str]) -> Figure:
     """Before and after at one scale, and the after test at its own (one panel for a test
-    without an after)."""
+    without an after). ``title``: its two parts, on one line or (one panel) two."""
     panels = [before] if after is None else [before, after, after]
-    margins = Margins(left=0.8, right=0.3, bottom=1.25, top=0.85, wspace=0.85)
+    rows = 2 if after is not None else 6
+    margins = Margins(left=0.8, right=0.3, bottom=0.45 + 0.2 * rows,
+                      top=0.85 if after is not None else 1.05, wspace=0.85)
     fig = new_figure(4.2 * len(panels) + margins.left + margins.right
                      + (len(panels) - 1) * margins.wspace,
                      4.2 + margins.bottom + margins.top)
@@ -83,8 +86,8 @@ def umbmark_figure(before: ReturnPoints, after: ReturnPoints | None, title: str)
         _panel(ax, p, limits([p]) if own else shared,
                p.title + (", at its own scale" if own else ""))
     handles, labels = fig.axes[0].get_legend_handles_labels()
-    add_legend(fig, handles, labels, rows=2)
-    add_title(fig, title)
+    add_legend(fig, handles, labels, rows=rows)
+    add_title(fig, (" " if after is not None else "\n").join(title))
     return fig
 
 

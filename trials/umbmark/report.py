@@ -232,11 +232,11 @@ def figure(cal: Calibration) -> Any:
     twins = cal.systematic or (None, None)
     before = _points(cal.before, twins[0], "Before calibration")
     after = None if cal.after is None else _points(cal.after, twins[1], "After calibration")
-    title = (f"UMBmark return position errors, {cal.side_cm:g} cm square, {cal.n} runs each "
-             f"way: E_max,syst {_cm(cal.before.e_max_syst)} cm")
+    what = f"E_max,syst {_cm(cal.before.e_max_syst)} cm"
     if cal.after is not None:
-        title += f" -> {_cm(cal.after.e_max_syst)} cm"
-    return umbmark_figure(before, after, title)
+        what += f" -> {_cm(cal.after.e_max_syst)} cm"
+    return umbmark_figure(before, after, (f"UMBmark return position errors, {cal.side_cm:g} cm "
+                                          f"square, {cal.n} runs each way:", what))
 
 
 def write_report(cal: Calibration, out: Path, stem: str, command: str) -> list[Path]:
