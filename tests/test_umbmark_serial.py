@@ -24,11 +24,13 @@ SIDE = "20"  # cm: the smallest square, so that the emulator's real time stays s
 
 def test_the_emulator_is_measured_by_its_true_pose_as_the_same_robot_in_process(tmp_path):
     out = tmp_path / "cal.toml"
-    with emulator("--profile", "paper", "--seed", "3", "--poll-ms", "1") as (_emu, url):
+    with emulator("--profile", "paper", "--seed", "3", "--poll-ms", "1",
+                  "--dialect", "checked") as (_emu, url):
         done = calibrate("--robot", f"1=serial:{url}", "--side", SIDE, "--n", "2", "--out",
-                         str(out), "--reports", str(tmp_path), "--json")
+                         str(out), "--reports", str(tmp_path), "--json", "--dialect", "checked")
     assert done.exit_code == 0, done.output
     numbers = json.loads(done.stdout)
+    assert "--dialect checked --out" in (tmp_path / "umbmark-cal.md").read_text()
     assert numbers["after"] is None and numbers["table2"] is None and numbers["seed"] is None
     assert numbers["before"]["measured_by"].startswith("the robot's true pose")
     here = run_on_handle(SimHandle(1, SimRobot(load_profile("paper"), robot_rng(3, 1))), 20.0,
@@ -47,7 +49,7 @@ def test_typed_return_positions_are_asked_for_and_nonsense_is_asked_again(tmp_pa
                "", "0.4 0.3", "", "0.6 -0.1", "", "0.3 0.2"]
     monkeypatch.setattr(sys, "stdin", io.StringIO("\n".join(answers) + "\n"))
     out = tmp_path / "cal.toml"
-    with emulator("--profile", "paper", "--poll-ms", "0.5", "--no-truth") as (_emu, url):
+    with emulator("--profile", "paper", "--poll-ms", "0.5") as (_emu, url):  # paper: no Y
         done = calibrate("--robot", f"1=serial:{url}", "--side", SIDE, "--n", "2", "--out",
                          str(out), "--reports", str(tmp_path))
     assert done.exit_code == 0, done.output
@@ -66,11 +68,11 @@ def test_typed_return_positions_are_asked_for_and_nonsense_is_asked_again(tmp_pa
 
 def test_a_link_lost_mid_test_is_one_line_and_nothing_is_written(tmp_path):
     out = tmp_path / "cal.toml"
-    with emulator("--profile", "paper", "--poll-ms", "2") as (emu, url):
+    with emulator("--profile", "paper", "--poll-ms", "2", "--dialect", "checked") as (emu, url):
         run = subprocess.Popen(
             [sys.executable, "-c", "from workbench.cli import main; main()", "calibrate",
              "umbmark", "--robot", f"1=serial:{url}", "--side", SIDE, "--n", "2", "--out",
-             str(out), "--reports", str(tmp_path / "rep")],
+             str(out), "--reports", str(tmp_path / "rep"), "--dialect", "checked"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
         assert run.stderr is not None
         seen = read_until(run.stderr, lambda line: "umbmark run 1/4 back" in line,

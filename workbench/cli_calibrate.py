@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from workbench.cli import app, fail
+from workbench.dialect_option import DialectName, DialectOption
 
 if TYPE_CHECKING:
     from robot.profile import RobotProfile
@@ -45,10 +46,14 @@ def _check_out(out: Path) -> None:
 
 
 def command_line(robot: str, profile: str, side: float, n: int, seed: int, out: Path,
-                 layout: Path | None, start: str | None, table2_n: int) -> str:
-    """The command that repeats the calibration (the seed and Table 2 only where simulated)."""
+                 layout: Path | None, start: str | None, table2_n: int,
+                 dialect: str = "paper") -> str:
+    """The command that repeats the calibration (the seed and Table 2 only where simulated,
+    the wire dialect only where serial and not the default)."""
     words = ["workbench", "calibrate", "umbmark", "--robot", robot, "--profile", profile,
              "--side", f"{side:g}", "--n", str(n)]
+    if not robot.endswith("=sim") and dialect != "paper":
+        words += ["--dialect", dialect]
     if robot.endswith("=sim"):
         words += ["--seed", str(seed)]
         if table2_n != 30:
@@ -86,6 +91,7 @@ def umbmark(
         help="Simulation engine: auto (the lockstep kernel where it covers the runs, "
         "scalar robots elsewhere), scalar, or batch (the kernel, or an error where it cannot "
         "run). The runs are the same on every engine.")] = "auto",
+    dialect: DialectOption = DialectName.paper,
 ) -> None:
     """Drive the UMBmark square n times each way, derive E_d and E_b, write a profile with
     corrected odometry constants to --out, run the test again on it (simulated robots), and
@@ -125,7 +131,8 @@ def umbmark(
         from workbench.umbmark_layout import square_room
 
         room = square_room(layout, start, side, prof)
-    command = command_line(robot, profile, side, n, seed, out, layout, start, table2_n)
+    command = command_line(robot, profile, side, n, seed, out, layout, start, table2_n,
+                           dialect.value)
     stem = report_stem(out)
     try:
         reports.mkdir(parents=True, exist_ok=True)
@@ -140,7 +147,8 @@ def umbmark(
         else:
             from workbench.umbmark_serial import run_serial_test
 
-            cal = calibrate_measured(prof, run_serial_test(robot, profile, side, n, seed))
+            cal = calibrate_measured(prof, run_serial_test(robot, profile, side, n, seed,
+                                                                 dialect.value))
     except LocomotionError as exc:
         raise fail(f"{user_message(exc)}; nothing was written") from None
     write_atomic(out, profile_toml(cal.calibrated, _header(cal, command, profile)), TrialError)

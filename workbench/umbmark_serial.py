@@ -22,10 +22,13 @@ def _label(m: Maneuver, i: int, n: int) -> str:
     return f"umbmark run {i + 1}/{2 * n} ({word} {i // 2 + 1} of {n})"
 
 
-def run_serial_test(spec_text: str, profile: str, side_cm: float, n: int, seed: int
-                    ) -> SquareTest:
-    """The test on the serial robot of ``spec_text`` (``N=serial:URL``); ``profile`` is what
-    its odometry believes (its speeds bound how long a run may take)."""
+def run_serial_test(spec_text: str, profile: str, side_cm: float, n: int, seed: int,
+                    dialect: str = "paper") -> SquareTest:
+    """The test on the serial robot of ``spec_text`` (``N=serial:URL``) over the wire
+    ``dialect``; ``profile`` is what its odometry believes (its speeds bound how long a run
+    may take). Only the ``checked`` dialect carries the emulator's true pose (``Y``); in
+    ``paper`` every robot is measured by hand."""
+    from robot.commands import GGet
     from robot.profile import load_profile
     from trials.errors import MeasurementError
     from trials.umbmark.runs import parse_return_position, run_on_handle, time_limit_s
@@ -33,11 +36,13 @@ def run_serial_test(spec_text: str, profile: str, side_cm: float, n: int, seed: 
 
     rid, _ = parse_robot_spec(spec_text)
     limit = time_limit_s(load_profile(profile), side_cm)
-    session = make_session([spec_text], profile=profile, seed=seed, record=False)
+    session = make_session([spec_text], profile=profile, seed=seed, record=False,
+                           dialect=dialect)
     handle = session.handle(rid)
 
     def prepare(m: Maneuver, i: int) -> None:
         handle.advance(handle.is_idle, limit)
+        handle.send_fast(GGet())  # a robot out of reach says so before anyone is asked to act
         if handle.latest().true is None:
             _ask(f"{_label(m, i, n)}: put robot {rid} on the start marks (0, 0) heading "
                  "along x, then press Enter")
