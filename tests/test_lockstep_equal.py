@@ -151,4 +151,4 @@ def test_a_robot_whose_odometry_believes_other_wheels_than_its_body_has_matches(
                                        mm_per_pulse_right=1.0008, wheelbase_mm=198.3))
     square = [cmd for _, cmd in square_maneuver(100.0, "ccw").commands]
     assert_same_runs([believes, PAPER, believes], [square] * 3, [1, 2, 3],
-                     [(0.0, 0.0, 0.0)] * 3, run_index=[0, 4, 9], max_s=60.0)
+                     [(0.0, 0.0, 0.0)] * 3, driven_m=[0.0, 40.5, 97.25], max_s=60.0)

@@ -42,8 +42,11 @@ def test_a_plant_table_declares_the_true_body_and_without_one_the_body_is_the_be
     e = declared.errors
     assert body.wheelbase_mm == 201.5 + e.wheelbase_error_mm
     m = body.diameter_mismatch  # the body's own draw around the profile's mismatch
-    assert (body.mm_per_pulse_left, body.mm_per_pulse_right) == (1.002 * (1 - 0.5 * m),
-                                                                 0.999 * (1 + 0.5 * m))
+    # both wheels of the declared body under one scale (its own draw, and the wear)
+    scale_left = body.mm_per_pulse_left / (1.002 * (1 - 0.5 * m))
+    assert body.mm_per_pulse_right / (0.999 * (1 + 0.5 * m)) == pytest.approx(scale_left,
+                                                                               rel=1e-14)
+    assert abs(scale_left - (1 + e.scale_error)) < 6 * e.scale_sigma
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
@@ -65,7 +68,7 @@ def test_what_the_robot_believes_does_not_move_its_true_body():
     paper = load_profile("paper")
     other = believing(paper, mm_per_pulse_left=0.9991, mm_per_pulse_right=1.0009,
                       wheelbase_mm=198.3)
-    a, b = (Plant(p, np.random.default_rng(11), (0.0, 0.0, 0.0), run_index=7)
+    a, b = (Plant(p, np.random.default_rng(11), (0.0, 0.0, 0.0), driven_m=7000.0)
             for p in (paper, other))
     assert (a.mm_per_pulse_left, a.mm_per_pulse_right, a.wheelbase_mm) == (
         b.mm_per_pulse_left, b.mm_per_pulse_right, b.wheelbase_mm)

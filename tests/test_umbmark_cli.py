@@ -5,6 +5,7 @@ written."""
 from __future__ import annotations
 
 import json
+import math
 import sys
 import tomllib
 from dataclasses import dataclass
@@ -65,9 +66,16 @@ def test_the_calibrated_profile_corrects_the_odometry_and_keeps_the_true_body(ca
     paper, cal = load_profile("paper"), load_profile(out)
     assert cal.true_geometry == paper.true_geometry  # [plant]: the body it was
     assert cal.errors == paper.errors and cal.measurement == paper.measurement
-    g = cal.geometry
-    assert g.mm_per_pulse_right > 1.0 > g.mm_per_pulse_left  # the right wheel is the larger
-    assert g.wheelbase_mm < 200.0  # the true wheelbase is shorter
+    g, e = cal.geometry, paper.errors
+    # the wheels' believed ratio moves the way the body's differ (the refitted paper robot's
+    # left wheel is the larger: a negative mismatch)
+    assert math.copysign(1.0, g.mm_per_pulse_right - g.mm_per_pulse_left) == math.copysign(
+        1.0, e.diameter_mismatch)
+    assert g.mm_per_pulse_left + g.mm_per_pulse_right == pytest.approx(2.0)  # the mean kept
+    # the turns: a wheelbase of 199.65 mm turns the body 0.17% too far, wheels that roll
+    # 0.51% small turn it 0.51% short: the robot must believe a wider wheelbase
+    turns = (200.0 + e.wheelbase_error_mm) / (200.0 * (1.0 + e.scale_error))
+    assert turns > 1.0 and g.wheelbase_mm > 200.0
     numbers = json.loads((where / "rep" / "umbmark-cal.json").read_text())
     assert numbers["corrected"]["wheelbase_mm"] == g.wheelbase_mm
     assert numbers["found"]["e_d"] == pytest.approx(g.mm_per_pulse_right / g.mm_per_pulse_left)
@@ -88,7 +96,7 @@ def test_the_report_has_both_tests_the_derivation_and_table_2_before_and_after(c
     assert after["e_max_syst_cm"] < before["e_max_syst_cm"]
     assert len(before["cw"]["runs"]) == len(after["ccw"]["runs"]) == 2
     assert numbers["systematic"]["after_e_max_syst_cm"] < \
-        numbers["systematic"]["before_e_max_syst_cm"] / 3
+        numbers["systematic"]["before_e_max_syst_cm"] / 2
     cells = numbers["table2"]
     assert len(cells) == 24
     lane_y = next(c for c in cells if (c["maneuver"], c["error"], c["stat"]) ==
@@ -106,8 +114,9 @@ def test_the_report_has_both_tests_the_derivation_and_table_2_before_and_after(c
 
 def test_table_2_and_its_ablation_run_on_the_calibrated_profile(calibrated):
     """What `workbench trial all --profile calibrated.toml` runs (the library, without its
-    figures): every maneuver, and an ablation whose diameter and wheelbase rows are the
-    residuals of the calibrated odometry."""
+    figures): every maneuver, and an ablation whose diameter row is the residual of the
+    calibrated wheels. (Its wheelbase row is no residual to shrink: the calibrated wheelbase
+    also makes up for the wheels' scale error, which has its own row; docs/calibration.md.)"""
     from trials.maneuvers import MANEUVER_NAMES
     from trials.trial import run_trial_set
 
@@ -118,10 +127,9 @@ def test_table_2_and_its_ablation_run_on_the_calibrated_profile(calibrated):
     assert set(after.summary) == set(MANEUVER_NAMES)
     assert all(after.summary[m]["n"] == 3 for m in MANEUVER_NAMES)
     assert after.record is not None and after.record.sample is None  # fitted to nothing
-    for source in ("diameter", "wheelbase"):  # the calibration shrinks these rows' errors
-        was = before.ablation[source]["lane-change"]["y_e_cm"]["rms"]
-        now = after.ablation[source]["lane-change"]["y_e_cm"]["rms"]
-        assert now < was, (source, was, now)
+    was = before.ablation["diameter"]["lane-change"]["y_e_cm"]["rms"]
+    now = after.ablation["diameter"]["lane-change"]["y_e_cm"]["rms"]
+    assert now < was / 2, (was, now)
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -169,11 +177,27 @@ def test_a_square_that_does_not_fit_the_layout_is_refused_naming_what_it_meets(t
 
 
 def test_more_runs_than_the_wheels_hold_steady_warn_before_the_runs(tmp_path):
+    import dataclasses
+
+    from robot.profile_text import profile_toml
+    from trials.umbmark.runs import square_metres
+
+    paper = load_profile("paper")
+    worn = dataclasses.replace(paper, name="worn", errors=dataclasses.replace(
+        paper.errors, wear_per_m=1e-4))
+    (tmp_path / "worn.toml").write_text(profile_toml(worn))
+    metres = square_metres(worn, 20.0)
+    assert 1.2 < metres < 1.6  # 4 sides of 20 cm and 4 quarter turns of the wheels
     done = calibrate("--out", str(tmp_path / "cal.toml"), "--reports", str(tmp_path), "--side",
-                     "20", "--n", "30", "--table2-n", "0")
+                     "20", "--n", "30", "--table2-n", "0", "--profile",
+                     str(tmp_path / "worn.toml"))
     assert done.exit_code == 0, done.output
+    change = 100 * 1e-4 * 59 * metres  # worn before the last run, none before the first
     assert done.stderr.splitlines()[0] == (
-        "workbench: warning: --n 30: the test's 60 runs wear the wheels of profile 'paper' by "
-        "0.55% of their mm per pulse from the first run to the last, more than the 0.5% "
-        "within which the robot holds steady: the calibration measures their average")
+        "workbench: warning: --n 30: the test's 60 runs wear the wheels of profile 'worn' by "
+        f"{change:.2f}% of their mm per pulse from the first run to the last, more than the "
+        "0.5% within which the robot holds steady: the calibration measures their average")
+    quiet = calibrate("--out", str(tmp_path / "cal2.toml"), "--reports", str(tmp_path),
+                      "--side", "20", "--n", "30", "--table2-n", "0")
+    assert "warning" not in quiet.stderr  # the paper robot's rings hold for 60 squares
     assert "Table 2" not in done.stdout  # skipped

@@ -44,8 +44,10 @@ def test_a_robot_that_reports_its_true_pose_is_measured_by_it_run_after_run():
         assert r.true_end is not None
         assert r.eps_mm == pytest.approx((r.true_end[0] - r.estimated_end[0],
                                           r.true_end[1] - r.estimated_end[1]))
-    # the paper robot's larger right wheel: x_ccw - x_cw = 4 L beta > 0
-    assert test.cg("ccw")[0] - test.cg("cw")[0] > 10.0
+    # x_ccw - x_cw = 4 L beta, beta of the sign of the paper robot's diameter mismatch
+    # (the right wheel the larger: curving left, beta > 0)
+    sign = math.copysign(1.0, load_profile("paper").errors.diameter_mismatch)
+    assert sign * (test.cg("ccw")[0] - test.cg("cw")[0]) > 10.0
 
 
 def test_typed_return_positions_are_the_measurement_and_the_calibration_follows_them():

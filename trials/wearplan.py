@@ -7,38 +7,48 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from robot.profile import ErrorModel, RobotProfile
+from robot.profile import RobotProfile
 from robot.wear import WearForecast, driven_before, forecast
 
+if TYPE_CHECKING:
+    from trials.maneuvers import Maneuver
 
-@functools.cache
-def _run_metres(name: str, profile: RobotProfile) -> float:
+
+def maneuver_metres(maneuver: Maneuver, profile: RobotProfile) -> float:
+    """Metres a wheel rolls in one run of ``maneuver`` (any maneuver, not only the trials'
+    own: the mean of the two wheels' travel of the error-free robot of ``profile``'s
+    geometry and motion; a run with errors rolls within a fraction of a percent of it).
+    Not cached: :func:`run_metres` caches the trials' maneuvers by name."""
     from protocol.in_process import SimHandle
     from robot.sim import SimRobot
-    from trials.maneuvers import load_maneuver
     from trials.simrun import execute
 
-    maneuver = load_maneuver(name)
-    robot = SimRobot(profile, np.random.default_rng(0), maneuver.start_pose,
+    nominal = profile.error_free()
+    robot = SimRobot(nominal, np.random.default_rng(0), maneuver.start_pose,
                      rest_row_period_s=0.0)
     execute(SimHandle(1, robot), maneuver.commands)
     assert robot.telemetry is not None
     cols = robot.telemetry.columns()
-    g = profile.geometry
+    g = nominal.geometry
     left = np.abs(np.asarray(cols["pulses_left"], np.float64)).sum() * g.mm_per_pulse_left
     right = np.abs(np.asarray(cols["pulses_right"], np.float64)).sum() * g.mm_per_pulse_right
     return float(0.5 * (left + right) / 1000.0)
 
 
+@functools.cache
+def _run_metres(name: str, profile: RobotProfile) -> float:
+    from trials.maneuvers import load_maneuver
+
+    return maneuver_metres(load_maneuver(name), profile)
+
+
 def run_metres(name: str, profile: RobotProfile) -> float:
-    """Metres a wheel rolls in one run of maneuver ``name`` (the mean of the two wheels'
-    travel of the error-free robot of ``profile``'s geometry and motion; a run with errors
-    rolls within a fraction of a percent of it)."""
-    nominal = profile.with_errors(ErrorModel.none())
-    return _run_metres(name, nominal)
+    """Metres a wheel rolls in one run of maneuver ``name`` (:func:`maneuver_metres`)."""
+    return _run_metres(name, profile.error_free())
 
 
 def trial_driven(profile: RobotProfile, maneuvers: Sequence[str], n: int

@@ -125,7 +125,7 @@ def umbmark(
     check_runs(n)
     prof = load_profile(profile)
     if spec == "sim":
-        _warn_wear(prof, n)
+        _warn_wear(prof, side, n)
     room = None
     if layout is not None:
         from workbench.umbmark_layout import square_room
@@ -160,12 +160,13 @@ def umbmark(
     _print(cal, out, files)
 
 
-def _warn_wear(prof: RobotProfile, n: int) -> None:
+def _warn_wear(prof: RobotProfile, side_cm: float, n: int) -> None:
     """Say before the runs when the test's 2n runs wear the simulated wheels beyond what
     holds steady (robot.wear, as ``workbench trial`` warns)."""
     from robot.wear import STEADY_WEAR, forecast
+    from trials.umbmark.runs import square_metres
 
-    f = forecast(prof.errors, 2 * n)
+    f = forecast(prof.errors, 2 * n, [square_metres(prof, side_cm)])
     if not f.steady:
         typer.echo(f"workbench: warning: --n {n}: the test's {2 * n} runs wear the wheels of "
                    f"profile {prof.name!r} by {100 * f.change:.2f}% of their mm per pulse "

@@ -4,17 +4,18 @@ one robot, and their return position errors.
 On a simulated robot the runs are the trials' simulated runs (``trials.simrun.run_sim``: the
 robot put down anew at the start with the profile's placement error, each run's randomness
 from (seed, ``umbmark-cw`` or ``umbmark-ccw``, run index), the end pose measured with the
-profile's ``[measurement]``); the run index counts the runs the robot drove before, in the
-test's order, so the wheels wear on from run to run as on one robot. On any other robot handle
-(a serial robot, the emulator) the runs go one after the other through the one program-order
-dispatcher (``trials.external.run_sequence``), measured by the emulator's true pose or typed
-in by the person who measured the return position.
+profile's ``[measurement]``); the wheels wear on from run to run as on one robot, by the
+metres they rolled in the test's earlier runs (:func:`driven_plan`, ``robot.wear``). On any
+other robot handle (a serial robot, the emulator) the runs go one after the other through the
+one program-order dispatcher (``trials.external.run_sequence``), measured by the emulator's
+true pose or typed in by the person who measured the return position.
 
 The return position error of a run is its measured end position minus the end position its
 odometry reports, in the start's frame (``trials.umbmark.model``)."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -50,6 +51,23 @@ def run_plan(side_cm: float, n: int) -> list[tuple[Maneuver, int]]:
     """The test's runs in order: (maneuver, run index), clockwise and counter-clockwise in
     turn, clockwise first, run indexes 0 .. 2n - 1 (the runs the robot drove before)."""
     return [(square_maneuver(side_cm, DIRECTIONS[k % 2]), k) for k in range(2 * check_runs(n))]
+
+
+@functools.cache
+def square_metres(profile: RobotProfile, side_cm: float) -> float:
+    """Metres a wheel rolls in one run of the square (both directions roll alike; the
+    mean of the two, ``trials.wearplan.maneuver_metres``)."""
+    from trials.wearplan import maneuver_metres
+
+    nominal = profile.error_free()
+    return 0.5 * sum(maneuver_metres(square_maneuver(side_cm, d), nominal) for d in DIRECTIONS)
+
+
+def driven_plan(profile: RobotProfile, side_cm: float, n: int) -> list[float]:
+    """Metres the wheels rolled before each run of the test (in :func:`run_plan`'s order),
+    on one robot that starts the test with the wheels its profile has."""
+    metres = square_metres(profile, side_cm)
+    return [k * metres for k in range(2 * check_runs(n))]
 
 
 def time_limit_s(profile: RobotProfile, side_cm: float) -> float:
@@ -140,7 +158,7 @@ def run_simulated(profile: RobotProfile, side_cm: float, n: int, seed: int, *,
     """The test on simulated robots of ``profile`` (see the module), seeded ``seed``. Run k
     draws from the random stream ``streams_from + k`` of its direction: the test after a
     calibration takes other draws (``streams_from = 2n``) for a robot in the same states of
-    wear (run k has driven k runs before, in both tests)."""
+    wear (before run k its wheels rolled k squares, in both tests)."""
     return run_simulated_tests([(profile, streams_from)], side_cm, n, seed,
                                obstacles=obstacles, engine=engine)[0]
 
@@ -163,14 +181,16 @@ def run_simulated_tests(tests: Sequence[tuple[RobotProfile, int]], side_cm: floa
                          "no sonar; use the scalar engine")
     plan = run_plan(side_cm, n)
     limit = max(time_limit_s(p, side_cm) for p, _ in tests)
-    runs = [FleetRun(p, m, seed, i, start + i) for p, start in tests for m, i in plan]
+    runs = [FleetRun(p, m, seed, i, start + i, driven)
+            for p, start in tests
+            for (m, i), driven in zip(plan, driven_plan(p, side_cm, n), strict=True)]
     kernel = obstacles is None and (engine == "batch" or (
         engine == "auto" and len(runs) >= LOCKSTEP_FROM))
     if kernel:
         results = run_fleet(runs, limit)
     else:
         results = [run_sim(r.profile, r.maneuver, seed, r.run_index, obstacles=obstacles,
-                           max_s=limit, stream=r.stream) for r in runs]
+                           max_s=limit, driven_m=r.driven_m, stream=r.stream) for r in runs]
     how = "simulated: the true end pose with the profile's [measurement] reading errors"
     size = len(plan)
     return [square_test(results[k * size:(k + 1) * size], side_cm, n, how, truth=True)
