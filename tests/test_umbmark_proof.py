@@ -40,20 +40,21 @@ def test_known_wheel_sizes_and_wheelbase_are_recovered_within_5_percent(errors, 
 
 
 def test_the_paper_robot_loses_at_least_nine_tenths_of_its_systematic_error():
-    """The paper profile, a 4 m square, 30 runs each way (its wheels' run-to-run variation
-    needs them: with 5 the centres of gravity carry several cm of noise; docs/calibration.md).
-    E_max,syst of the systematic errors alone (the same robots with their random parts off)
-    falls by at least 10x. Measured on seed 0 with the paper profile of December 2026:
-    43.61 -> 3.32 cm, 13.1x; the after test's own E_max,syst, which carries the noise of
-    30 runs, 39.62 -> 4.80 cm, 8.2x (docs/calibration.md, "What it achieves")."""
-    cal = calibrate_simulated(load_profile("paper"), 400.0, 30, 0, table2_runs=0,
+    """The paper profile, a 4 m square, 60 runs each way (its wheels' run-to-run variation,
+    of their ratio and of their common scale, needs them: with 5 or even 30 the centres of
+    gravity carry centimetres of noise; docs/calibration.md). E_max,syst falls by at least
+    10x, both the after test's own and that of the systematic errors alone (the same robots
+    with their random parts off and their random slips' means kept). Measured on seed 0 with
+    the refitted paper profile (issue 15): systematic 41.77 -> 1.44 cm, 29.1x; the after
+    test's own 13.1x (docs/calibration.md, "What it achieves")."""
+    cal = calibrate_simulated(load_profile("paper"), 400.0, 60, 0, table2_runs=0,
                               engine="batch")
     assert cal.systematic is not None and cal.after is not None
     twin_before, twin_after = (t.e_max_syst for t in cal.systematic)
     factor = twin_before / twin_after
     measured = cal.before.e_max_syst / cal.after.e_max_syst
-    print(f"paper profile, n = 30: systematic E_max,syst {twin_before / 10:.2f} -> "
+    print(f"paper profile, n = 60: systematic E_max,syst {twin_before / 10:.2f} -> "
           f"{twin_after / 10:.2f} cm ({factor:.1f}x); measured {cal.before.e_max_syst / 10:.2f}"
           f" -> {cal.after.e_max_syst / 10:.2f} cm ({measured:.1f}x)")
     assert factor >= 10.0, f"the systematic error fell only {factor:.1f}x"
-    assert measured >= 5.0, f"the after test's E_max,syst fell only {measured:.1f}x"
+    assert measured >= 10.0, f"the after test's E_max,syst fell only {measured:.1f}x"

@@ -11,6 +11,7 @@ error model, the same random draws (docs/calibration.md, "The calibrated profile
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -45,15 +46,27 @@ def calibrated_profile(profile: RobotProfile, d: Derivation) -> RobotProfile:
                     f"(E_d {d.e_d:.6f}, E_b {d.e_b:.6f}); the same body and error model.")
 
 
+HALF_NORMAL_MEAN = math.sqrt(2.0 / math.pi)
+"""The mean of |N(0, 1)|: the random slips' mean, kept by :func:`systematic_twin`."""
+
+
 def systematic_twin(profile: RobotProfile) -> RobotProfile:
     """The robot with its random error parts off (placement, the run-to-run diameter
-    mismatch, the random slips, the reading of the end pose) and its fixed parts kept (slip
-    per acceleration, wear, the diameter mismatch, the wheelbase error, whole pulses): its
-    return errors are the systematic errors alone, E_max,syst without the noise of n runs."""
-    e = dataclasses.replace(profile.errors, placement_sigma_mm=0.0, placement_sigma_deg=0.0,
-                            diameter_mismatch_sigma=0.0, slip_accel_sigma_s2=0.0,
-                            slip_sigma=0.0)
-    return dataclasses.replace(profile, errors=e, measurement=Measurement(0.0, 0.0))
+    mismatch and scale, the reading of the end pose) and its fixed parts kept (wear, the
+    scale error, the diameter mismatch, the wheelbase error, whole pulses). The random slips
+    only ever act one way (half-normal: lost speeding up, gained braking, lost per period),
+    so their means are systematic: the twin slips by those means every time (the
+    acceleration slip's mean added to ``slip_per_accel_s2``, the per-period slip's mean as
+    a smaller scale). Its return errors are the robot's systematic errors alone: E_max,syst
+    without the noise of n runs."""
+    e = profile.errors
+    slip_mean = e.slip_sigma * HALF_NORMAL_MEAN
+    twin = dataclasses.replace(
+        e, placement_sigma_mm=0.0, placement_sigma_deg=0.0, diameter_mismatch_sigma=0.0,
+        scale_sigma=0.0, slip_per_accel_s2=e.slip_per_accel_s2
+        + e.slip_accel_sigma_s2 * HALF_NORMAL_MEAN, slip_accel_sigma_s2=0.0, slip_sigma=0.0,
+        scale_error=(1.0 + e.scale_error) * (1.0 - slip_mean) - 1.0)
+    return dataclasses.replace(profile, errors=twin, measurement=Measurement(0.0, 0.0))
 
 
 @dataclass(frozen=True)

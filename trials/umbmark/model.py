@@ -192,3 +192,11 @@ def true_factors(profile: RobotProfile) -> tuple[float, float]:
     left = t.mm_per_pulse_left * (1.0 - 0.5 * e.diameter_mismatch)
     e_d = (right / left) / (g.mm_per_pulse_right / g.mm_per_pulse_left)
     return e_d, (t.wheelbase_mm + e.wheelbase_error_mm) / g.wheelbase_mm
+
+
+def turns_factor(profile: RobotProfile) -> float:
+    """The E_b that makes a simulated robot's turns on the spot right as far as its body's
+    geometry goes: its wheelbase factor (:func:`true_factors`) over its wheels' common scale
+    (``scale_error``: wheels that roll small turn the body short, as a wider wheelbase
+    would). UMBmark cannot tell the two apart; slip and wear in the turns add to it."""
+    return true_factors(profile)[1] / (1.0 + profile.errors.scale_error)

@@ -13,6 +13,7 @@ from robot.files import write_atomic
 from trials.document import Document, to_html, to_markdown
 from trials.errors import TrialError
 from trials.umbmark.calibration import Calibration
+from trials.umbmark.model import turns_factor
 from trials.umbmark.runs import WORDS, SquareTest
 from trials.umbmark.square import DIRECTIONS
 from trials.umbmark.table2 import change_summary
@@ -60,14 +61,20 @@ def found_lines(cal: Calibration) -> list[str]:
                      f"{_off(d.e_d, t_d)}, E_b - 1 {_off(d.e_b, t_b)} of the true deviation "
                      "from 1)")
         e = cal.profile.errors
-        if e.slip_per_accel_s2 or e.slip_accel_sigma_s2 or e.wear_per_run:
-            lines.append("the body's E_b is its wheelbase alone; slip while the wheels speed "
-                         "up and slow down in the turns, and worn wheels, make every turn "
-                         "short too, which the test measures with alpha and E_b corrects")
-        if e.diameter_mismatch_sigma:
-            lines.append(f"the ratio of the wheel sizes varies from run to run (σ "
+        if e.scale_error:
+            t_turn = turns_factor(cal.profile)
+            lines.append(f"with its wheels' scale error ({e.scale_error:+.5f}) the turns need "
+                         f"E_b {t_turn:.6f} (found: E_b - 1 {_off(d.e_b, t_turn)} of that)")
+        if e.slip_per_accel_s2 or e.slip_accel_sigma_s2 or e.wear_per_m or e.scale_error:
+            lines.append("the body's E_b is its wheelbase alone; wheels that roll smaller "
+                         "than believed (the scale error, wear) and slip while they speed "
+                         "up and slow down in the turns make every turn short too, which the "
+                         "test measures with alpha and E_b corrects")
+        if e.diameter_mismatch_sigma or e.scale_sigma:
+            lines.append(f"the wheels vary from run to run (their ratio by σ "
                          f"{e.diameter_mismatch_sigma:.2g} around the fixed mismatch "
-                         f"{e.diameter_mismatch:.3g}): the centres of gravity of {cal.n} runs, "
+                         f"{e.diameter_mismatch:.3g}, their common scale by σ "
+                         f"{e.scale_sigma:.2g}): the centres of gravity of {cal.n} runs, "
                          "and so E_d and E_b, carry that noise")
     return lines
 
@@ -108,7 +115,9 @@ def report_json(cal: Calibration) -> dict[str, Any]:
                       "mm_per_pulse_right": new.mm_per_pulse_right,
                       "wheelbase_mm": new.wheelbase_mm},
         "after": None if cal.after is None else _test_json(cal.after),
-        "true": None if cal.truth is None else {"e_d": cal.truth[0], "e_b": cal.truth[1]},
+        "true": None if cal.truth is None else {
+            "e_d": cal.truth[0], "e_b": cal.truth[1],
+            "e_b_turns": turns_factor(cal.profile)},
         "systematic": None if cal.systematic is None else {
             "before_e_max_syst_cm": cal.systematic[0].e_max_syst / 10,
             "after_e_max_syst_cm": cal.systematic[1].e_max_syst / 10},
