@@ -142,7 +142,8 @@ def _measured(doc: Document, cal: Calibration, command: str) -> None:
              + ("" if cal.seed is None else f", simulated, seed {cal.seed}")]
     if cal.after is not None:
         items.append("**After**: the same test on the calibrated profile, the runs in the same "
-                     "states of wear (run k has driven k runs before), other random draws")
+                     "states of wear (before run k the wheels rolled k squares), other random "
+                     "draws")
     items.append(f"**Regenerate with**: `{command}`")
     doc.ul(items)
 
@@ -169,8 +170,9 @@ def _tests(doc: Document, cal: Calibration) -> None:
     if cal.systematic is not None:
         b, a = (t.e_max_syst for t in cal.systematic)
         doc.p(f"**The systematic errors alone** (the same robots with their random error "
-              f"parts off: placement, run-to-run wheel sizes, random slips, the reading of "
-              f"the end pose): E_max,syst {_cm(b)} -> {_cm(a)} cm, {_factor(b, a)}.")
+              f"parts off: placement, run-to-run wheel sizes, the reading of the end pose; "
+              f"the random slips by their means): E_max,syst {_cm(b)} -> {_cm(a)} cm, "
+              f"{_factor(b, a)}.")
 
 
 def _found(doc: Document, cal: Calibration) -> None:
