@@ -16,7 +16,12 @@ import pytest
 
 from tests.console_helpers import workbench_exe
 from workbench.recording.files import partial_path
-from workbench.recording.salvage import whole_messages_length
+from workbench.recording.salvage import (
+    MESSAGE_HEADER_BYTES,
+    STREAM_HEADER_BYTES,
+    STREAM_MAGIC,
+    whole_messages_length,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
@@ -40,7 +45,8 @@ def test_whole_messages_stop_before_a_message_cut_short():
 
 @pytest.fixture(scope="module")
 def killed_recording(tmp_path_factory) -> Path:
-    """A real recording of a run killed with SIGKILL while it was writing."""
+    """A real recording of a run killed with SIGKILL while it was writing: over 3 MB, so that
+    at least two whole telemetry batches (about 1 MB each) precede the kill."""
     target = tmp_path_factory.mktemp("killed") / "patrol.rrd"
     path = partial_path(target)  # where a run writes until its recording is whole
     proc = subprocess.Popen(
@@ -49,7 +55,7 @@ def killed_recording(tmp_path_factory) -> Path:
         stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while not (path.exists() and path.stat().st_size > 2_000_000):
+        while not (path.exists() and path.stat().st_size > 3_000_000):
             assert proc.poll() is None, "the run ended before it could be killed"
             assert time.monotonic() < deadline, "the recording did not grow"
             time.sleep(0.05)
@@ -59,6 +65,22 @@ def killed_recording(tmp_path_factory) -> Path:
     assert proc.returncode == -signal.SIGKILL
     assert not target.exists()  # never renamed into place: absent, not broken
     return path
+
+
+def _message_spans(data: bytes) -> list[tuple[int, int]]:
+    """(start, end) of every whole message of a recording's bytes, in file order."""
+    spans, offset = [], 0
+    while offset + MESSAGE_HEADER_BYTES <= len(data):
+        if data[offset:offset + 4] == STREAM_MAGIC:
+            offset += STREAM_HEADER_BYTES
+            continue
+        _kind, length = struct.unpack("<QQ", data[offset:offset + MESSAGE_HEADER_BYTES])
+        end = offset + MESSAGE_HEADER_BYTES + length
+        if end > len(data):
+            break
+        spans.append((offset, end))
+        offset = end
+    return spans
 
 
 def _replay_csv(recording: Path, out: Path) -> tuple[subprocess.CompletedProcess[str],
@@ -82,9 +104,16 @@ def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tm
 def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_recording,
                                                                      tmp_path):
     data = killed_recording.read_bytes()
+    # cut in the middle of the second telemetry batch (not at a fixed fraction of the file:
+    # a batch is about 1 MB, and where the kill fell decides how many were written)
+    spans = _message_spans(data)
+    batches = [(start, end) for start, end in spans if end - start > 100_000]
+    assert len(batches) >= 2 and spans[-1][0] > batches[1][0], spans  # more after it
+    start, end = batches[1]
+    cut_at = (start + end) // 2
     cut = tmp_path / "cut.rrd"
-    cut.write_bytes(data[:len(data) // 2])
-    assert whole_messages_length(cut.read_bytes()) < len(data) // 2  # ends mid-message
+    cut.write_bytes(data[:cut_at])
+    assert whole_messages_length(cut.read_bytes()) == start  # ends mid-message
     done, rows = _replay_csv(cut, tmp_path / "cut.csv")
     assert done.returncode == 0, done.stderr
     assert "ends in the middle of a message" in done.stderr

@@ -1,4 +1,8 @@
-"""`workbench trial`: JSON shape, files written, the printed table, errors, the recording."""
+"""`workbench trial`: JSON shape, files written, the printed table, errors, the recording.
+
+In process (the ``workbench_cli`` fixture, through the console script's entry point) but
+where a terminal is the point: the progress bar.
+"""
 
 from __future__ import annotations
 
@@ -7,18 +11,23 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 MEASURES = {"mean", "std", "mae", "rms", "max", "ci95"}
 
 
-def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-c", "from workbench.cli import main; main()", *args],
-        capture_output=True, text=True, timeout=timeout, cwd=ROOT,
-    )
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` run from the repository root: the finished command."""
+
+    def run(*args: str, input: str | None = None) -> subprocess.CompletedProcess[str]:
+        return workbench_cli(*args, cwd=ROOT, input=input)
+
+    return run
 
 
-def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path):
+def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path, workbench):
     done = workbench("trial", "all", "--n", "3", "--seed", "5", "--json", "--no-ablation",
                      "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
@@ -35,7 +44,7 @@ def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path
     assert "runs" not in done.stderr  # no progress bar with --json
 
 
-def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path):
+def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path, workbench):
     args = ("trial", "straight", "--n", "4", "--json", "--no-ablation", "--out", str(tmp_path))
     a = json.loads(workbench(*args, "--seed", "7").stdout)
     b = json.loads(workbench(*args, "--seed", "7").stdout)
@@ -43,7 +52,7 @@ def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path):
     assert a == b and a != c
 
 
-def test_a_trial_prints_the_table_and_says_where_the_reports_are(tmp_path):
+def test_a_trial_prints_the_table_and_says_where_the_reports_are(tmp_path, workbench):
     done = workbench("trial", "lane-change", "--n", "4", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
     out = done.stdout
@@ -98,14 +107,14 @@ def test_more_runs_than_the_wear_model_holds_steady_warn_before_the_runs(tmp_pat
     assert "**held out**" in md  # seed 1 was not the fit's
 
 
-def test_an_unknown_maneuver_is_one_line_on_stderr_and_exit_1(tmp_path):
+def test_an_unknown_maneuver_is_one_line_on_stderr_and_exit_1(tmp_path, workbench):
     done = workbench("trial", "zigzag", "--n", "2", "--out", str(tmp_path))
     assert done.returncode == 1
     assert done.stderr.strip().startswith("workbench: error: unknown maneuver 'zigzag'")
     assert "Traceback" not in done.stderr
 
 
-def test_a_bad_profile_and_a_bad_robot_spec_are_reported_not_raised(tmp_path):
+def test_a_bad_profile_and_a_bad_robot_spec_are_reported_not_raised(tmp_path, workbench):
     done = workbench("trial", "straight", "--n", "2", "--profile", "nope", "--out",
                      str(tmp_path))
     assert done.returncode == 1 and "unknown profile 'nope'" in done.stderr
@@ -113,7 +122,7 @@ def test_a_bad_profile_and_a_bad_robot_spec_are_reported_not_raised(tmp_path):
     assert done.returncode == 2 and "SPEC must be" in done.stderr
 
 
-def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path):
+def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path, workbench):
     import pyarrow as pa
     import rerun.chunk as rc
 
@@ -134,7 +143,7 @@ def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path):
     assert set(tbl.column("run").to_pylist()) == {0, 1, 2} and tbl.num_rows > 300
 
 
-def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_path):
+def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_path, workbench):
     serve = subprocess.Popen(
         [sys.executable, "-c", "from workbench.cli import main; main()", "robot", "serve",
          "--tcp", "127.0.0.1:0", "--profile", "ideal", "--baud", "115200", "--dialect",
@@ -143,7 +152,7 @@ def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_pa
         url = serve.stdout.readline().strip()
         assert url.startswith("socket://")
         done = workbench("trial", "straight", "--n", "1", "--robot", f"1=serial:{url}",
-                         "--json", "--out", str(tmp_path), "--dialect", "checked", timeout=90)
+                         "--json", "--out", str(tmp_path), "--dialect", "checked")
     finally:
         serve.terminate()
         serve.wait(timeout=10)
@@ -185,19 +194,16 @@ def test_a_terminal_gets_a_progress_bar_on_stderr(tmp_path):
     assert "straight" in shown  # the table went to the terminal
 
 
-def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_path):
+def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_path, workbench):
     serve = subprocess.Popen(
         [sys.executable, "-c", "from workbench.cli import main; main()", "robot", "serve",
          "--tcp", "127.0.0.1:0", "--profile", "ideal", "--baud", "115200", "--no-truth"],
         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         url = serve.stdout.readline().strip()
-        done = subprocess.run(
-            [sys.executable, "-c", "from workbench.cli import main; main()", "trial",
-             "straight", "--n", "1", "--robot", f"1=serial:{url}", "--json", "--out",
-             str(tmp_path)],
-            cwd=ROOT, input="\nnot a pose\n45.2 0.1 0.5\n", capture_output=True, text=True,
-            timeout=90)
+        done = workbench("trial", "straight", "--n", "1", "--robot", f"1=serial:{url}",
+                         "--json", "--out", str(tmp_path),
+                         input="\nnot a pose\n45.2 0.1 0.5\n")
     finally:
         serve.terminate()
         serve.wait(timeout=10)
