@@ -12,19 +12,19 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 MAIN = "from workbench.cli import main; main()"
 
 
-def workbench(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-c", MAIN, *args], capture_output=True, text=True, timeout=120
-    )
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` in this process, through the console script's main()."""
+    return workbench_cli
 
 
-def test_check_clean_program_exits_0_with_a_summary():
+def test_check_clean_program_exits_0_with_a_summary(workbench):
     result = workbench("check", str(EXAMPLES / "square.rob"))
     assert result.returncode == 0, result.stderr
     assert result.stdout.strip() == f"{EXAMPLES / 'square.rob'}: ok (13 statements, 0 labels)"
 
 
-def test_check_reports_every_problem_with_source_and_caret(tmp_path):
+def test_check_reports_every_problem_with_source_and_caret(tmp_path, workbench):
     bad = tmp_path / "bad.rob"
     bad.write_text("LOGON 1\nGO 1 2 3\nGOTO 99\nNEXT\n  RUN x\n")
     result = workbench("check", str(bad))
@@ -62,7 +62,7 @@ def test_check_does_not_import_rerun_pandas_or_matplotlib():
         (lambda d: d, "is a directory"),
     ],
 )
-def test_check_unreadable_input_is_a_clear_message(tmp_path, make, expect):
+def test_check_unreadable_input_is_a_clear_message(tmp_path, make, expect, workbench):
     result = workbench("check", str(make(tmp_path)))
     assert result.returncode == 1
     assert expect in result.stderr
@@ -70,7 +70,7 @@ def test_check_unreadable_input_is_a_clear_message(tmp_path, make, expect):
     assert "Traceback" not in result.stderr
 
 
-def test_check_non_utf8_file_names_the_byte(tmp_path):
+def test_check_non_utf8_file_names_the_byte(tmp_path, workbench):
     path = tmp_path / "latin.rob"
     path.write_bytes(b"LOGON 1\nA = 1 ' caf\xe9\n")
     result = workbench("check", str(path))
@@ -78,7 +78,7 @@ def test_check_non_utf8_file_names_the_byte(tmp_path):
     assert f"{path}: not UTF-8 text (byte 0xe9 at offset 19, line 2)" in result.stderr
 
 
-def test_check_survives_garbage_huge_lines_and_deep_nesting(tmp_path):
+def test_check_survives_garbage_huge_lines_and_deep_nesting(tmp_path, workbench):
     garbage = tmp_path / "garbage.rob"
     garbage.write_bytes(bytes(range(256)) * 40)
     huge = tmp_path / "huge.rob"
@@ -107,7 +107,7 @@ def test_check_with_typer_runner_after_register():
     assert "ok (14 statements, 2 labels)" in result.output
 
 
-def test_a_program_over_the_stated_limits_is_refused_before_it_is_parsed(tmp_path):
+def test_a_program_over_the_stated_limits_is_refused_before_it_is_parsed(tmp_path, workbench):
     from interpreter.tokens import MAX_LINES, MAX_PROGRAM_BYTES
 
     big = tmp_path / "big.rob"

@@ -23,9 +23,16 @@ SQUARE = ROOT / "examples" / "square.rob"
 ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
 
 
-def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
+def _workbench_process(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
     return subprocess.run(["workbench", *args], capture_output=True, text=True,
                           timeout=timeout, env=ENV, cwd=ROOT)
+
+
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` in this process, from the repository root (a new process only
+    where a signal or a kill is the point)."""
+    return lambda *args: workbench_cli(*args, cwd=ROOT)
 
 
 def verify(path: Path) -> subprocess.CompletedProcess[str]:
@@ -36,7 +43,7 @@ def verify(path: Path) -> subprocess.CompletedProcess[str]:
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
     path = tmp_path_factory.mktemp("cli") / "square.rrd"
-    done = workbench("run", str(SQUARE), "--save", str(path), "--json")
+    done = _workbench_process("run", str(SQUARE), "--save", str(path), "--json")
     assert done.returncode == 0, done.stderr
     return path, json.loads(done.stdout)
 
@@ -47,7 +54,7 @@ def test_run_save_writes_a_verified_file_and_keeps_json_alone_on_stdout(saved):
     assert verify(path).returncode == 0
 
 
-def test_replay_csv_ends_at_the_pose_the_run_reported(saved, tmp_path):
+def test_replay_csv_ends_at_the_pose_the_run_reported(saved, tmp_path, workbench):
     path, report = saved
     out = tmp_path / "ticks.csv"
     done = workbench("replay", str(path), "--csv", str(out))
@@ -72,7 +79,7 @@ def test_replay_csv_ends_at_the_pose_the_run_reported(saved, tmp_path):
                             "sonar_range_cm", "status"}
 
 
-def test_replay_prints_a_summary(saved):
+def test_replay_prints_a_summary(saved, workbench):
     path, report = saved
     done = workbench("replay", str(path))
     assert done.returncode == 0, done.stderr
@@ -84,7 +91,7 @@ def test_replay_prints_a_summary(saved):
 
 
 @pytest.mark.parametrize("command", ["replay", "view"])
-def test_missing_and_corrupt_files_give_a_message_not_a_traceback(command, tmp_path):
+def test_missing_and_corrupt_files_give_a_message_not_a_traceback(command, tmp_path, workbench):
     missing = workbench(command, str(tmp_path / "nothing.rrd"))
     assert missing.returncode == 1
     assert "nothing.rrd: no such file" in missing.stderr
@@ -98,14 +105,14 @@ def test_missing_and_corrupt_files_give_a_message_not_a_traceback(command, tmp_p
         assert "Traceback" not in done.stderr + done.stdout
 
 
-def test_save_into_a_missing_directory_fails_before_moving(tmp_path):
+def test_save_into_a_missing_directory_fails_before_moving(tmp_path, workbench):
     done = workbench("run", str(SQUARE), "--save", str(tmp_path / "no" / "x.rrd"))
     assert done.returncode == 1
     assert "cannot save the recording: no directory" in done.stderr
     assert "Traceback" not in done.stderr
 
 
-def test_connect_flag_means_the_local_viewer_and_takes_no_value():
+def test_connect_flag_means_the_local_viewer_and_takes_no_value(workbench):
     if _listening(9876):
         pytest.skip("a viewer listens on the default port 9876")
     done = workbench("run", str(SQUARE), "--connect", "--json")
@@ -113,14 +120,14 @@ def test_connect_flag_means_the_local_viewer_and_takes_no_value():
     assert "no Rerun viewer is listening at rerun+http://127.0.0.1:9876/proxy" in done.stderr
 
 
-def test_connect_to_nothing_fails_at_once_with_a_message():
+def test_connect_to_nothing_fails_at_once_with_a_message(workbench):
     port = _free_port()
     done = workbench("run", str(SQUARE), "--connect-url", str(port))
     assert done.returncode == 1
     assert f"no Rerun viewer is listening at rerun+http://127.0.0.1:{port}/proxy" in done.stderr
 
 
-def test_connect_streams_to_a_running_server_and_saves_too(tmp_path):
+def test_connect_streams_to_a_running_server_and_saves_too(tmp_path, workbench):
     from workbench.recording.view import rerun_binary
 
     port = _free_port()
@@ -152,7 +159,7 @@ def _start_driving(path: Path, *options: str) -> subprocess.Popen[str]:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_mid_run_leaves_a_whole_file_under_its_name(tmp_path, signum):
+def test_a_signal_mid_run_leaves_a_whole_file_under_its_name(tmp_path, signum, workbench):
     path = tmp_path / "cut.rrd"
     proc = _start_driving(path)
     try:

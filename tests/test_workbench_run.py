@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -12,15 +10,14 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def workbench(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-c", "from workbench.cli import main; main()", *args],
-        capture_output=True, text=True, timeout=timeout, cwd=ROOT,
-    )
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` in this process, from the repository root."""
+    return lambda *args: workbench_cli(*args, cwd=ROOT)
 
 
 @pytest.mark.parametrize("program", ["examples/square.rob", "examples/square.cmd"])
-def test_run_json_of_the_square_ends_at_the_origin_facing_minus_90(program):
+def test_run_json_of_the_square_ends_at_the_origin_facing_minus_90(program, workbench):
     done = workbench("run", program, "--json")
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)  # stdout holds the JSON object and nothing else
@@ -33,7 +30,7 @@ def test_run_json_of_the_square_ends_at_the_origin_facing_minus_90(program):
     assert report["sim_time_s"] > 5.0
 
 
-def test_run_simulates_every_robot_a_program_logs_on():
+def test_run_simulates_every_robot_a_program_logs_on(workbench):
     done = workbench("run", "examples/two_robots.rob", "--json")
     assert done.returncode == 0, done.stderr
     robots = json.loads(done.stdout)["robots"]
@@ -43,14 +40,14 @@ def test_run_simulates_every_robot_a_program_logs_on():
         robots["2"]["true"]["theta_deg"] == pytest.approx(-180.0, abs=0.5)
 
 
-def test_run_with_explicit_robots_refuses_one_the_program_names_but_was_not_given():
+def test_run_with_explicit_robots_refuses_one_the_program_names_but_was_not_given(workbench):
     done = workbench("run", "examples/two_robots.rob", "--robot", "1=sim")
     assert done.returncode == 1
     assert "robot 2 is not in this session" in done.stderr
     assert "Traceback" not in done.stderr
 
 
-def test_same_seed_same_paper_profile_same_end_pose_and_another_seed_differs():
+def test_same_seed_same_paper_profile_same_end_pose_and_another_seed_differs(workbench):
     a = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "3")
     b = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "3")
     c = workbench("run", "examples/square.rob", "--json", "--profile", "paper", "--seed", "4")
@@ -59,7 +56,7 @@ def test_same_seed_same_paper_profile_same_end_pose_and_another_seed_differs():
         "true"]
 
 
-def test_dry_run_prints_the_wire_stream_and_moves_nothing():
+def test_dry_run_prints_the_wire_stream_and_moves_nothing(workbench):
     done = workbench("run", "examples/square.rob", "--dry-run")
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
@@ -73,7 +70,8 @@ def test_dry_run_prints_the_wire_stream_and_moves_nothing():
     ("LOGON 1\nA = 0\nB = 5 / A\n", "prog.rob:3:", True),
     ("LOGON 1\nVELOCITY 100\n", "outside 200..1000 mm/s", True),
 ])
-def test_bad_programs_give_file_line_col_messages_and_exit_1(tmp_path, text, expected, ran):
+def test_bad_programs_give_file_line_col_messages_and_exit_1(tmp_path, text, expected, ran,
+                                                            workbench):
     path = tmp_path / "prog.rob"
     path.write_text(text)
     done = workbench("run", str(path), "--json")
@@ -95,21 +93,21 @@ def test_bad_programs_give_file_line_col_messages_and_exit_1(tmp_path, text, exp
     (["run", "examples/square.rob", "--robot", "1=usb"], "SPEC must be 'sim' or 'serial:URL'"),
     (["run", "examples/square.rob", "--profile", "fast"], "unknown profile 'fast'"),
 ])
-def test_bad_options_name_what_is_wrong(args, expected):
+def test_bad_options_name_what_is_wrong(args, expected, workbench):
     done = workbench(*args)
     assert done.returncode in (1, 2)
     assert expected in done.stderr
     assert "Traceback" not in done.stderr
 
 
-def test_an_endless_program_stops_at_the_session_time_limit_with_a_message():
+def test_an_endless_program_stops_at_the_session_time_limit_with_a_message(workbench):
     done = workbench("run", "examples/patrol.rob", "--max-s", "30")
     assert done.returncode == 1
     assert "still busy after 30 s" in done.stderr
 
 
 def test_run_in_a_layout_from_a_named_pose_draws_on_the_room_and_its_sonar_stops_at_walls(
-        tmp_path):
+        tmp_path, workbench):
     done = workbench("run", "examples/room_square.rob", "--layout",
                      "examples/layouts/room.json", "--start", "start", "--json")
     assert done.returncode == 0, done.stderr
@@ -124,7 +122,7 @@ def test_run_in_a_layout_from_a_named_pose_draws_on_the_room_and_its_sonar_stops
     assert done.returncode == 1 and "still busy" in done.stderr
 
 
-def test_start_without_a_layout_is_a_usage_error():
+def test_start_without_a_layout_is_a_usage_error(workbench):
     done = workbench("run", "examples/room_square.rob", "--start", "start")
     assert done.returncode == 2
     assert "give --layout FILE too" in done.stderr

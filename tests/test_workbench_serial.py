@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from tests.test_workbench_run import ROOT, workbench
+from tests.test_workbench_run import ROOT
 
 PROGRAM = """LOGON 1
 GSET 1 0 0 0
@@ -24,6 +24,12 @@ STOP 100 0 0
 GGET 2
 END
 """
+
+
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` in this process (the emulators are processes of their own)."""
+    return lambda *args: workbench_cli(*args, cwd=ROOT)
 
 
 @pytest.fixture
@@ -47,7 +53,8 @@ def two_emulators():
             proc.wait(timeout=10)
 
 
-def test_two_robots_on_ptys_end_exactly_where_simulated_robots_end(tmp_path, two_emulators):
+def test_two_robots_on_ptys_end_exactly_where_simulated_robots_end(tmp_path, two_emulators,
+                                                                  workbench):
     program = tmp_path / "two.rob"
     program.write_text(PROGRAM)
     one, two = two_emulators
@@ -66,12 +73,12 @@ def test_two_robots_on_ptys_end_exactly_where_simulated_robots_end(tmp_path, two
     assert abs(in_process["1"]["estimated"]["x_cm"] - 100.0) < 0.3
 
 
-def test_a_port_that_does_not_exist_is_named_in_the_message():
+def test_a_port_that_does_not_exist_is_named_in_the_message(workbench):
     done = workbench("run", "examples/square.rob", "--robot", "1=serial:/dev/nonexistent-tty")
     assert done.returncode == 1
     assert "/dev/nonexistent-tty" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_bad_baud_rate_is_a_usage_error():
+def test_a_bad_baud_rate_is_a_usage_error(workbench):
     done = workbench("run", "examples/square.rob", "--baud", "0")
     assert done.returncode == 2 and "--baud 0" in done.stderr

@@ -9,11 +9,17 @@ from pathlib import Path
 import pytest
 
 from robot.frames import compose
-from tests.test_workbench_run import ROOT, workbench
+from tests.test_workbench_run import ROOT
 from workbench.layout import load
 from workbench.trial_layout import maneuver_rooms, placement
 
 CORRIDOR = str(ROOT / "examples" / "layouts" / "corridor.json")
+
+
+@pytest.fixture
+def workbench(workbench_cli):
+    """``workbench ARGS`` in this process, from the repository root."""
+    return lambda *args: workbench_cli(*args, cwd=ROOT)
 
 
 def test_a_maneuver_starts_at_the_layout_pose_and_the_room_is_seen_in_its_frame():
@@ -35,7 +41,7 @@ def test_placement_undoes_a_maneuver_start_that_is_not_the_origin():
         (goal.x_cm * 10, goal.y_cm * 10, math.radians(goal.theta_deg)))
 
 
-def test_a_trial_in_the_corridor_runs_and_records_the_room(tmp_path):
+def test_a_trial_in_the_corridor_runs_and_records_the_room(tmp_path, workbench):
     rrd = tmp_path / "t.rrd"
     done = workbench("trial", "straight", "--n", "3", "--no-ablation", "--json", "--layout",
                      CORRIDOR, "--out", str(tmp_path), "--save", str(rrd))
@@ -48,7 +54,8 @@ def test_a_trial_in_the_corridor_runs_and_records_the_room(tmp_path):
     assert "/world/trials/straight/layout/pillars" in paths
 
 
-def test_a_pillar_in_the_way_fails_the_run_with_its_number_and_the_trial_reports_it(tmp_path):
+def test_a_pillar_in_the_way_fails_the_run_with_its_number_and_the_trial_reports_it(
+        tmp_path, workbench):
     done = workbench("trial", "lane-change", "--n", "1", "--no-ablation", "--layout", CORRIDOR,
                      "--out", str(tmp_path))
     assert done.returncode == 1  # nothing of the lane change was measured
@@ -64,6 +71,6 @@ def test_a_pillar_in_the_way_fails_the_run_with_its_number_and_the_trial_reports
                                                    "6 not measured")
 
 
-def test_start_without_layout_is_a_usage_error(tmp_path):
+def test_start_without_layout_is_a_usage_error(tmp_path, workbench):
     done = workbench("trial", "straight", "--n", "1", "--start", "dock", "--out", str(tmp_path))
     assert done.returncode == 2 and "give --layout FILE too" in done.stderr
