@@ -3,6 +3,7 @@
     python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
     python benchmarks/bench_recording.py trial [--n 10000] [--workbench PATH]
+    python benchmarks/bench_recording.py fuzz [--tries 1005] [--seed 14] [--cli 40]
 
 overhead: one simulated robot (ideal profile) drives the square ``--laps`` times: the session
 alone (keeping no telemetry, as ``workbench run`` without ``--save`` does), the same keeping
@@ -18,6 +19,14 @@ resident memory at the start and the end of that stretch.
 
 trial: ``workbench trial lane-change --n N --save`` in a child; prints its wall time, its
 peak resident memory and the recording's size.
+
+fuzz: ``--tries`` seeded damaged copies of the fuzz test's base recording (the damage of
+tests/test_recording_fuzz.py, another seed) through what ``replay`` and ``view`` run: the
+child-process reader's summary (``replay``) and full decode (``view``, ``view
+--screenshot``); then ``--cli`` of them, every one that crashed rerun's decoder first,
+through ``workbench replay`` itself (in this process, as a user's command line). Prints the
+tally: read, refused in one clean line, failures (a traceback, a panic, more than one line,
+a line not naming the file, a hang).
 
 Every part prints the load average, since the machine is shared.
 """
@@ -200,6 +209,66 @@ def trial(n: int, exe: str) -> None:
           f"{max(peak, before) / 1024:.0f} MB, recording {size / 1e6:.1f} MB")
 
 
+# ---------------------------------------------------------------------- fuzz
+
+
+def fuzz(tries: int, seed: int, cli_files: int) -> None:
+    import contextlib
+    import io
+
+    sys.path.insert(0, str(ROOT))
+    from tests.test_recording_fuzz import clean_error, damaged_files
+    from workbench.cli import main as workbench_main
+    from workbench.recording import isolated
+
+    budget_s = 30.0
+    with tempfile.TemporaryDirectory() as tmp:
+        files = damaged_files(Path(tmp), tries, seed)
+        print(f"fuzz: {tries} damaged recordings (seed {seed}), {load()}")
+        crashed: list[Path] = []
+        for op, what in (("summary", "replay's reader"), ("check", "view's full decode")):
+            t0 = time.perf_counter()
+            outcomes = isolated.run(op, files, budget_s=budget_s)
+            wall = time.perf_counter() - t0
+            read = sum(o.ok for o in outcomes)
+            bad = [o for o in outcomes if not o.ok and (not clean_error(o.error or "", o.file)
+                                                         or "took longer" in (o.error or ""))]
+            died = [o.file for o in outcomes if "crashed" in (o.error or "")]
+            crashed += [f for f in died if f not in crashed]
+            print(f"  {what:19s} ({op}): {read} read, {tries - read - len(bad)} refused in one "
+                  f"clean line ({len(died)} of them crashed rerun's decoder in the child), "
+                  f"{len(bad)} failures; {wall:.1f} s")
+            for o in bad[:5]:
+                print(f"    failure: {o.file.name}: {o.error!r}")
+        picked = crashed + [f for f in files if f not in crashed]
+        failures = 0
+        for path in picked[:cli_files]:
+            err = io.StringIO()
+            out = io.StringIO()
+            argv = sys.argv
+            sys.argv = ["workbench", "replay", str(path)]
+            code = 0
+            try:
+                with contextlib.redirect_stderr(err), contextlib.redirect_stdout(out):
+                    workbench_main()
+            except SystemExit as exc:
+                code = int(exc.code or 0)
+            except Exception as exc:  # an exception out of the CLI is what is counted
+                code, err = -1, io.StringIO(f"{type(exc).__name__}: {exc}")
+            finally:
+                sys.argv = argv
+            lines = [ln for ln in err.getvalue().splitlines()
+                     if not ln.startswith("workbench: warning:")]
+            clean = (code == 0 and not lines) or (
+                code == 1 and len(lines) == 1
+                and clean_error(lines[0].removeprefix("workbench: error: "), path))
+            if not clean:
+                failures += 1
+                print(f"    failure: workbench replay {path.name}: exit {code}, {lines[:3]}")
+        print(f"  `workbench replay` on {min(cli_files, len(picked))} of them "
+              f"({min(len(crashed), cli_files)} that crash the decoder): {failures} failures")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="part", required=True)
@@ -212,8 +281,14 @@ def main() -> None:
     p = sub.add_parser("trial")
     p.add_argument("--n", type=int, default=10_000)
     p.add_argument("--workbench", default=shutil.which("workbench") or "workbench")
+    p = sub.add_parser("fuzz")
+    p.add_argument("--tries", type=int, default=1005)
+    p.add_argument("--seed", type=int, default=14)
+    p.add_argument("--cli", type=int, default=40)
     args = parser.parse_args()
-    if args.part == "overhead":
+    if args.part == "fuzz":
+        fuzz(args.tries, args.seed, args.cli)
+    elif args.part == "overhead":
         overhead(args.laps, args.repeats)
     elif args.part == "idle":
         idle(args.seconds, args.workbench)
