@@ -155,6 +155,32 @@ def test_telemetry_is_sent_in_batches(tmp_path):
         assert 2 <= calls[entity] <= ticks // 256 + 2  # + the rows held for the close
 
 
+def test_a_live_session_sends_the_robot_while_it_drives_not_only_at_the_end(tmp_path):
+    """A realtime session (what a viewer watches live) sends batches every live_flush_s of
+    wall time, even with batches far larger than the drive: the viewer sees the robot move."""
+    session = make_session(["1=sim"], profile="ideal", seed=0, realtime=True)
+    recorder = SessionRecorder.open(save=tmp_path / "live.rrd", batch_rows=1 << 20)
+    sent_at_s: list[float] = []  # the session time of each send of the true pose
+    send = recorder.rec.send_columns
+
+    def noting(entity, **kw):
+        if entity == "world/robots/1/true":
+            sent_at_s.append(session.now_s)
+        return send(entity, **kw)
+
+    recorder.rec.send_columns = noting
+    recorder.attach(session)
+    try:
+        session.execute([(1, c.Logon()), (1, c.Stop(500.0, 0.0, 0.0))])  # 1.8 s of driving
+        during = list(sent_at_s)
+        end_s = session.now_s
+    finally:
+        recorder.close()
+    assert end_s > 1.5
+    assert len(during) >= 2, during  # batches went out while the robot drove
+    assert during[0] < end_s - 0.5  # the first one long before the drive ended
+
+
 def test_closing_detaches_and_is_safe_twice(tmp_path):
     session = make_session(["1=sim"], profile="ideal", seed=0)
     recorder = SessionRecorder.open(save=tmp_path / "d.rrd")
