@@ -18,6 +18,7 @@ import pytest
 
 from tests.test_recording_square import record_square
 from workbench.recording.entities import WALL_COLOR
+from workbench.recording.view import stable_shot
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
@@ -124,3 +125,27 @@ def test_the_native_viewer_without_a_display_says_what_to_do_instead(room_record
 def _listening(port: int) -> bool:
     with socket.socket() as sock:
         return sock.connect_ex(("127.0.0.1", port)) == 0
+
+
+def test_a_screenshot_is_kept_once_two_in_a_row_are_alike():
+    """The headless viewer reports a trial recording loaded while its plots still fetch and
+    fit their points: the screenshot kept is the first that equals the one before it."""
+    frames = iter([b"plots empty", b"points half-fitted", b"drawn", b"drawn", b"later"])
+    taken: list[bytes] = []
+
+    def shoot() -> bytes:
+        taken.append(next(frames))
+        return taken[-1]
+
+    assert stable_shot(shoot, time.monotonic() + 60, gap_s=0.0) == b"drawn"
+    assert taken == [b"plots empty", b"points half-fitted", b"drawn", b"drawn"]
+
+
+def test_a_viewer_that_keeps_changing_gives_its_last_screenshot_within_bounds():
+    count = iter(range(100))
+
+    def shoot() -> bytes:
+        return str(next(count)).encode()
+
+    assert stable_shot(shoot, time.monotonic() + 60, gap_s=0.0, shots=5) == b"4"
+    assert stable_shot(shoot, time.monotonic() - 1.0, gap_s=10.0) == b"5"  # past the deadline

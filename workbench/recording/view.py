@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
+from robot.files import write_atomic
 from workbench.errors import RecordingError
 
 Warn = Callable[[str], None]
@@ -28,6 +29,10 @@ SCREENSHOT_BASE_S = 30.0
 """The headless viewer may take this long to load a recording, plus a second per
 :data:`SCREENSHOT_BYTES_PER_S` of it; then the screenshot is given up with a message."""
 SCREENSHOT_BYTES_PER_S = 2_000_000
+STABLE_SHOT_GAP_S = 0.5
+"""Wall time between two screenshots compared by :func:`stable_shot`."""
+STABLE_SHOTS = 20
+"""At most this many screenshots are taken waiting for two alike; then the last is kept."""
 SETTLE_S = 3.0
 """A recording that has loaded but shows no view with a timeline after this long (one with
 only static data, or cut before its blueprint) is shot as the viewer shows it."""
@@ -232,15 +237,35 @@ def _screenshot_client(client_cls: type, path: Path, png: Path, window_size: str
                 raise RecordingError("the headless viewer did not start: "
                                      f"{viewer_failure(_log_text(log), proc.returncode)}")
             client = client_cls(f"rerun+http://127.0.0.1:{port}/proxy")
+            deadline = time.monotonic() + timeout_s
             _wait_loaded(client, proc, log, path, timeout_s)
-            time.sleep(0.3)  # let the views fetch what they show
             try:
-                client.save_screenshot(str(png))
+                shot = stable_shot(client.take_screenshot, deadline)
             except Exception as exc:
-                raise RecordingError(f"the headless viewer could not save a screenshot: "
+                raise RecordingError(f"the headless viewer could not take a screenshot: "
                                      f"{_first_line(exc)}") from None
         finally:
             _stop(proc)
+    write_atomic(png, shot, RecordingError)
+
+
+def stable_shot(shoot: Callable[[], bytes], deadline: float, *,
+                gap_s: float = STABLE_SHOT_GAP_S, shots: int = STABLE_SHOTS) -> bytes:
+    """The first screenshot (PNG bytes from ``shoot``) equal to the one taken ``gap_s``
+    before it: the viewer reporting everything loaded does not mean its views have drawn it
+    (a time-series plot still fetching its points, or still fitting its range to them, was
+    caught half-drawn: points at the wrong height against its axis). After ``shots``
+    screenshots, or past ``deadline`` (``time.monotonic()``), the last one is kept."""
+    last = shoot()
+    for _ in range(shots - 1):
+        if time.monotonic() + gap_s > deadline:
+            break
+        time.sleep(gap_s)
+        shot = shoot()
+        if shot == last:
+            break
+        last = shot
+    return last
 
 
 def _wait_loaded(client: Any, proc: subprocess.Popen[bytes], log: IO[bytes], path: Path,
