@@ -195,13 +195,15 @@ class FitRecord:
     """What a profile's numbers were fitted to (its optional table ``[fit]``): ``target``,
     the data they were compared with (``"paper Table 2"``); ``data_seeds``, the trial seeds
     of the simulated runs that went into the fit, ``runs_per_maneuver`` of each; ``method``,
-    how (the command). A trial on one of these seeds compares the profile with the data it
-    was fitted to (in-sample); on any other seed the comparison is held out."""
+    how (the command); ``held_out_seeds`` (optional), the seeds the fitted profile was judged
+    on, which the fit never ran. A trial on one of the data seeds compares the profile with
+    the data it was fitted to (in-sample); on any other seed the comparison is held out."""
 
     target: str
     data_seeds: tuple[int, ...]
     runs_per_maneuver: int
     method: str
+    held_out_seeds: tuple[int, ...] = ()
 
     def in_sample(self, seed: int) -> bool:
         """Whether a trial seeded ``seed`` reruns (some of) the fit's own data."""
@@ -373,7 +375,7 @@ def _fit_record(table: Any) -> FitRecord | None:
     if not isinstance(table, dict):
         raise ProfileError("fit: must be a table [fit]")
     keys = ("target", "data_seeds", "runs_per_maneuver", "method")
-    extra = set(table) - set(keys)
+    extra = set(table) - set(keys) - {"held_out_seeds"}
     if extra:
         raise ProfileError(f"fit.{sorted(extra)[0]}: unknown key")
     for key in keys:
@@ -388,7 +390,15 @@ def _fit_record(table: Any) -> FitRecord | None:
         raise ProfileError(f"fit.data_seeds: must be a list of whole numbers >= 0, "
                            f"got {seeds!r}")
     runs = _field("fit", "runs_per_maneuver", table["runs_per_maneuver"], int)
-    return FitRecord(table["target"], tuple(seeds), runs, table["method"])
+    held = table.get("held_out_seeds", [])
+    if (not isinstance(held, list)
+            or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in held)):
+        raise ProfileError(f"fit.held_out_seeds: must be a list of whole numbers >= 0, "
+                           f"got {held!r}")
+    if set(held) & set(seeds):
+        raise ProfileError(f"fit.held_out_seeds: seed {min(set(held) & set(seeds))} is also "
+                           "a data seed")
+    return FitRecord(table["target"], tuple(seeds), runs, table["method"], tuple(held))
 
 
 _RING_KEYS = {"x_mm": _any, "y_mm": _any, "heading_deg": _any,

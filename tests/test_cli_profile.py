@@ -24,6 +24,7 @@ def test_profile_fit_writes_a_profile_that_says_what_it_was_fitted_on(tmp_path):
     fitted = load_profile(out)
     assert fitted.fit is not None and fitted.fit.data_seeds == (100,)
     assert fitted.fit.runs_per_maneuver == 3 and "workbench profile fit" in fitted.fit.method
+    assert fitted.fit.held_out_seeds == (5,)
     assert "# in-sample (data seeds)" in result.stdout and "# held out" in result.stdout
     assert "[errors]" in result.stdout and "data_seeds = [100]" in result.stdout
     lines = [ln for ln in result.stdout.splitlines() if ln.startswith("#    5 ")]

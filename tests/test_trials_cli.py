@@ -87,20 +87,20 @@ def test_more_runs_than_the_wear_model_holds_steady_warn_before_the_runs(tmp_pat
     from workbench.cli import app
 
     text = (PROFILE_DIR / "paper.toml").read_text()
-    soft = tmp_path / "soft.toml"  # rings that wear 500 times faster than the paper's
-    soft.write_text(text.replace("wear_per_m = 4e-07 ", "wear_per_m = 2e-04 "))
-    f = trial_forecast(load_profile(soft), ("straight",), 60)
-    assert not f.steady and f.steady_runs is not None and f.steady_runs < 60
-    done = CliRunner().invoke(app, ["trial", "straight", "--n", "60", "--seed", "1", "--json",
+    soft = tmp_path / "soft.toml"  # rings that wear 2500 times faster than the paper's
+    soft.write_text(text.replace("wear_per_m = 4e-07 ", "wear_per_m = 1e-03 "))
+    f = trial_forecast(load_profile(soft), ("straight",), 15)
+    assert not f.steady and f.steady_runs is not None and f.steady_runs < 15
+    done = CliRunner().invoke(app, ["trial", "straight", "--n", "15", "--seed", "1", "--json",
                                     "--no-ablation", "--out", str(tmp_path), "--profile",
                                     str(soft)])
     assert done.exit_code == 0, done.stderr
     first = done.stderr.splitlines()[0]
-    assert first.startswith(f"workbench: warning: --n 60: the wheels of profile 'paper' lose "
+    assert first.startswith(f"workbench: warning: --n 15: the wheels of profile 'paper' lose "
                             f"{100 * f.change:.2f}% of their mm per pulse from the first run "
-                            "to the last (wear_per_m 0.0002)")
+                            "to the last (wear_per_m 0.001)")
     assert f"holds steady (up to {f.steady_runs} runs per maneuver)" in first
-    assert json.loads(done.stdout)["straight"]["n"] == 60  # it warns, and runs
+    assert json.loads(done.stdout)["straight"]["n"] == 15  # it warns, and runs
     md = (tmp_path / "trial-straight.md").read_text()
     assert (f"more than the 0.5% within which it holds steady (up to {f.steady_runs} runs of "
             "each)") in md

@@ -60,6 +60,10 @@ def test_a_trial_on_the_fit_seed_is_in_sample_and_any_other_seed_held_out():
     rec = simulated_record(paper, "paper", 102, 30)
     assert rec.sample_note.startswith("in-sample:") and "robot/profiles/paper.toml" in rec.profile
     assert simulated_record(paper, "paper", 0, 30).sample_note.startswith("held out")
+    assert paper.fit.held_out_seeds == tuple(range(12))
+    assert "one of the held-out seeds the fitted profile was judged on, 0 to 11" in (
+        fit_statement(paper, 3, 30)[0])
+    assert "judged on" not in fit_statement(paper, 50, 30)[0]
 
 
 @pytest.mark.parametrize(("fit", "message"), [
@@ -70,6 +74,10 @@ def test_a_trial_on_the_fit_seed_is_in_sample_and_any_other_seed_held_out():
      "fit.runs_per_maneuver: must be a whole number >= 1"),
     ('target = "T"\ndata_seeds = [0]\nruns_per_maneuver = 3\nmethod = "m"\nwhen = 1',
      "fit.when: unknown key"),
+    ('target = "T"\ndata_seeds = [0, 1]\nruns_per_maneuver = 3\nmethod = "m"\n'
+     'held_out_seeds = [1, 2]', "fit.held_out_seeds: seed 1 is also a data seed"),
+    ('target = "T"\ndata_seeds = [0]\nruns_per_maneuver = 3\nmethod = "m"\n'
+     'held_out_seeds = [-1]', "fit.held_out_seeds: must be a list of whole numbers >= 0"),
 ])
 def test_a_bad_fit_table_names_the_file_and_the_key(tmp_path, fit, message):
     text = (PROFILE_DIR / "ideal.toml").read_text()

@@ -481,10 +481,15 @@ COMMENT_COLUMN = 36
 """Where the comment after a value starts in a profile's ``key = value  # ...`` line."""
 
 
-def fit_table(seeds: Sequence[int], n: int, command: str) -> str:
-    """The ``[fit]`` table of the profile these values go into: what they were fitted to."""
+def fit_table(seeds: Sequence[int], n: int, command: str,
+              held_out: Sequence[int] = ()) -> str:
+    """The ``[fit]`` table of the profile these values go into: what they were fitted to
+    (and the held-out seeds it was judged on, if any)."""
     import json
 
-    return "\n".join(["[fit]", 'target = "paper Table 2"',
-                      f"data_seeds = [{', '.join(str(s) for s in seeds)}]",
-                      f"runs_per_maneuver = {n}", f"method = {json.dumps(command)}"])
+    lines = ["[fit]", 'target = "paper Table 2"',
+             f"data_seeds = [{', '.join(str(s) for s in seeds)}]",
+             f"runs_per_maneuver = {n}", f"method = {json.dumps(command)}"]
+    if held_out:
+        lines.append(f"held_out_seeds = [{', '.join(str(s) for s in held_out)}]")
+    return "\n".join(lines)

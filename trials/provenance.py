@@ -114,8 +114,10 @@ def fit_statement(profile: RobotProfile, seed: int, n: int, open_floor: bool = T
     source = (f"fitted to {fit.target} on data seed{'s' if len(fit.data_seeds) > 1 else ''} "
               f"{seeds}, {fit.runs_per_maneuver} runs per maneuver (`{fit.method}`)")
     if not fit.in_sample(seed):
+        judged = (f" (it is one of the held-out seeds the fitted profile was judged on, "
+                  f"{_seed_list(fit.held_out_seeds)})" if seed in fit.held_out_seeds else "")
         return (f"**held out**: the profile `{profile.name}` was {source}; this trial's seed "
-                f"{seed} was not among them", "held out")
+                f"{seed} was not among them{judged}", "held out")
     if not open_floor:
         return (f"**held out**: the profile `{profile.name}` was {source} on open floor; this "
                 "trial runs in a layout, whose sonar and obstacles change the runs",
@@ -129,6 +131,13 @@ def fit_statement(profile: RobotProfile, seed: int, n: int, open_floor: bool = T
             f"trial's {n} runs per maneuver (seed {seed}) the first "
             f"{fit.runs_per_maneuver} are the fit's own and the rest are held out",
             "in-sample in part")
+
+
+def _seed_list(seeds: Sequence[int]) -> str:
+    """``0 to 11`` for a run of consecutive seeds, else ``0, 3, 7``."""
+    if len(seeds) > 2 and list(seeds) == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]} to {seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
 
 
 def wear_statement(profile: RobotProfile, n: int,

@@ -151,7 +151,7 @@ def fit_command(
     fit_s = time.perf_counter() - t0
     argv = ["workbench profile fit", f"--n {n}", f"--data-seeds {data_seeds}",
             f"--starts {starts}", f"--rounds {rounds}", f"--fit-seed {fit_seed}"]
-    table = fit_table(seeds, n, " ".join(argv))
+    table = fit_table(seeds, n, " ".join(argv), judged)
     typer.echo(format_values(fitted))
     typer.echo(table)
     lines = [f"# objective {value:.4f} over the data seeds; fit {fit_s:.1f} s"]
