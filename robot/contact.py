@@ -100,7 +100,7 @@ def _point_segment_distance(px: np.ndarray, py: np.ndarray, seg: np.ndarray) -> 
     ex, ey = seg[:, 2] - ax, seg[:, 3] - ay
     len2 = ex * ex + ey * ey
     wx, wy = px[:, None] - ax, py[:, None] - ay
-    inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)
+    inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 1e-12)  # a point
     u = np.clip((wx * ex + wy * ey) * inv, 0.0, 1.0)
     return np.hypot(wx - u * ex, wy - u * ey)
 

@@ -137,15 +137,17 @@ class SimRobot:
         """One control period: sonar, executive, plant, telemetry."""
         ex = self.executive
         plant = self.plant
-        if self.obstacles is not None:
+        if self._obstacles is not None:
             self._sense()
         start = plant.pose
-        touched = plant.contact
-        pulses_left, pulses_right = ex.tick(
-            self._sonar_range, None if touched is None else touched.message)
+        touched = plant.contact  # the bumper: pressed since the last period's touch
+        if touched is None:
+            pulses_left, pulses_right = ex.tick(self._sonar_range)
+        else:
+            pulses_left, pulses_right = ex.tick(self._sonar_range, touched.message)
         true = plant.step(pulses_left, pulses_right, ex.cmd_left_mm_s, ex.cmd_right_mm_s)
         self._last_true = start
-        if plant.contact is not None and touched is None:  # a new touch: the bumper closes
+        if touched is None and plant.contact is not None:  # a new touch: the bumper closes
             self._note_contact(plant.contact)
         if self.telemetry is not None:
             self._record(true, pulses_left, pulses_right)
@@ -169,7 +171,7 @@ class SimRobot:
         assert telemetry is not None
         target = ex.target
         path = ex.path_pose
-        echo = self._echo
+        echo, sensor = self._echo, self._sensor
         row = (
             ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
             path[0], path[1], path[2],
@@ -178,7 +180,7 @@ class SimRobot:
             plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
             float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
             self._sonar_early, self._sonar_range, echo[0], echo[1],
-            self._sensor[0], self._sensor[1],
+            sensor[0], sensor[1],
         )
         if pulses_left or pulses_right:  # moving: every tick
             state = None
@@ -207,7 +209,7 @@ class SimRobot:
         the robot is going); each instant's reading is the nearest echo of those sonars.
         One sonar is read with ``cast_cone`` (or ``cast_beam``) per reading, a ring with one
         ``cast_cones`` call for all its readings of the period."""
-        obstacles = self.obstacles
+        obstacles = self._obstacles
         assert obstacles is not None  # tick senses only with obstacles
         s = self.profile.sonar
         a, b = self._last_true, self.plant.pose
