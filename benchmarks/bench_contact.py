@@ -11,7 +11,10 @@ paper profile, with the paper's single forward sonar and with the three-sonar ri
   contact switched off (the simulation as it was: bodies passed through what the sonar
   missed); the rest of the robot is the same code;
 - ``hit``: the runs that hit an obstacle with contact on (the robot stopped in ERROR);
-- ``hit, 3 sonars``: the same with the ring.
+- ``hit, 3 sonars``: the same with the ring;
+- ``held``: the runs that neither hit anything nor arrived (carried out the whole program):
+  the sonar stopped the robot short of the obstacle and it stayed there (3 s at rest with
+  the OBSTACLE flag, or 30 s of simulated time).
 
 Attacks: a pillar of room.json's size (15 cm radius) 1.2 m ahead, 0 to 30 cm off the robot's
 axis in 2 cm steps, at 200 to 1000 mm/s (16 x 5 = 80 runs); a 3 m wall across the path 1.5 m
@@ -86,8 +89,9 @@ def _overlapped(robot: SimRobot, obstacles: Obstacles) -> bool:
 
 def drive(profile: RobotProfile, run: int, start: tuple[float, float, float],
           obstacles: Obstacles, commands: Sequence[c.Command], contact: bool,
-          max_s: float = 30.0) -> bool:
-    """One run; True when the body hit (contact) or overlapped (no contact) an obstacle."""
+          max_s: float = 30.0) -> tuple[bool, bool]:
+    """One run: (the body hit (contact) or overlapped (no contact) an obstacle, the robot
+    arrived: it carried out the whole program, in no ERROR)."""
     robot = _robot(profile, run, start, obstacles, contact)
     robot.submit(c.Logon())
     for command in commands:
@@ -99,9 +103,10 @@ def drive(profile: RobotProfile, run: int, start: tuple[float, float, float],
         held_s = held_s + 0.5 if ex.obstacle and ex.at_rest else 0.0
         if ex.error_message is not None and ex.at_rest:
             break
+    arrived = robot.executive.is_idle and robot.executive.error_message is None
     if contact:
-        return robot.first_contact is not None
-    return _overlapped(robot, obstacles)
+        return robot.first_contact is not None, arrived
+    return _overlapped(robot, obstacles), arrived
 
 
 def pillar_runs() -> list[tuple[tuple[float, float, float], Obstacles, list[c.Command]]]:
@@ -154,15 +159,17 @@ ATTACKS = {"pillar 0-30 cm off the axis": pillar_runs, "wall at 30-45 deg": wall
            "corridor start to goal": corridor_runs, "room_square.rob at 1000 mm/s": square_runs}
 
 
-def _count(job: tuple[str, str, str]) -> tuple[str, str, str, int, int]:
+def _count(job: tuple[str, str, str]) -> tuple[str, str, str, int, int, int]:
     attack, profile_name, variant = job
     profile = load_profile(profile_name)
     if variant == "ring":
         profile = ring_of(profile)
     runs = ATTACKS[attack]()
-    hits = sum(drive(profile, k, start, ob, cmds, contact=variant != "before")
-               for k, (start, ob, cmds) in enumerate(runs))
-    return attack, profile_name, variant, hits, len(runs)
+    got = [drive(profile, k, start, ob, cmds, contact=variant != "before")
+           for k, (start, ob, cmds) in enumerate(runs)]
+    hits = sum(hit for hit, _ in got)
+    held = sum(not hit and not arrived for hit, arrived in got)
+    return attack, profile_name, variant, hits, held, len(runs)
 
 
 def measure() -> None:
@@ -172,14 +179,15 @@ def measure() -> None:
             for v in ("before", "one", "ring")]
     print(f"load average {os.getloadavg()[0]:.2f}")
     with make_pool() as pool:
-        got = {(a, p, v): (h, n) for a, p, v, h, n in pool.map(_count, jobs)}
+        got = {(a, p, v): (h, k, n) for a, p, v, h, k, n in pool.map(_count, jobs)}
     print("| attack | profile | runs | body overlapped, no contact (before) "
-          "| hit, 1 sonar | hit, 3 sonars |")
-    print("|---|---|---|---|---|---|")
+          "| hit, 1 sonar | held by it | hit, 3 sonars | held by them |")
+    print("|---|---|---|---|---|---|---|---|")
     for a in ATTACKS:
         for p in ("ideal", "paper"):
-            n = got[(a, p, "before")][1]
-            cells = [str(got[(a, p, v)][0]) for v in ("before", "one", "ring")]
+            n = got[(a, p, "before")][2]
+            cells = [str(got[(a, p, "before")][0])] + [
+                str(got[(a, p, v)][i]) for v in ("one", "ring") for i in (0, 1)]
             print(f"| {a} | {p} | {n} | " + " | ".join(cells) + " |")
     print(f"load average {os.getloadavg()[0]:.2f}")
 
