@@ -119,10 +119,11 @@ def test_the_paper_profile_keeps_one_forward_sonar_and_a_ring_profile_lists_its_
     assert paper.sonars == (SonarMount(paper.geometry.sonar_offset_mm, 0.0, 0.0,
                                        paper.sonar.cone_half_angle_deg),)
     ring = load_profile("ring3").sonars
-    assert [m.heading_deg for m in ring] == [0.0, 30.0, -30.0]
+    assert [(m.y_mm, m.heading_deg) for m in ring] == [(0.0, 0.0), (100.0, 0.0), (-100.0, 0.0)]
     assert heeded(ring) == (0, 1, 2)
-    behind = (*ring, SonarMount(-120.0, 0.0, 180.0, 12.0))
-    assert heeded(behind) == (0, 1, 2)  # the stop rule heeds the sonars looking ahead
+    around = (*ring, SonarMount(0.0, 110.0, 90.0, 12.0), SonarMount(100.0, -100.0, -40.0, 12.0),
+              SonarMount(-120.0, 0.0, 180.0, 12.0))
+    assert heeded(around) == (0, 1, 2, 4)  # the stop rule heeds the sonars looking ahead
 
 
 def test_a_ring_profile_that_also_names_the_single_sonar_s_place_is_refused(tmp_path):
@@ -132,15 +133,17 @@ def test_a_ring_profile_that_also_names_the_single_sonar_s_place_is_refused(tmp_
     with pytest.raises(ProfileError, match=r"geometry\.sonar_offset_mm: a profile with "
                                            r"\[\[sonar\.ring\]\]"):
         load_profile(bad)
-    bad.write_text(text.replace("heading_deg = 30.0", "heading = 30.0", 1))
+    bad.write_text(text.replace("y_mm = 100.0\nheading_deg", "y_mm = 100.0\nheading", 1))
     with pytest.raises(ProfileError, match=r"sonar\.ring\[1\]\.heading: unknown key"):
         load_profile(bad)
 
 
-def test_a_trial_counts_its_collisions_per_maneuver_and_lists_them_as_failed_runs():
+def test_a_trial_counts_its_collisions_per_maneuver_and_lists_them_as_failed_runs(tmp_path):
     from trials.document import to_markdown
     from trials.report import build_document
     from trials.trial import run_trial_set
+    from workbench.recording.replay import entity_table, open_recording
+    from workbench.recording.trials import save_recording
 
     # a 1 cm post 30 cm ahead, 10 cm right of the straight's line: inside the body's half
     # width (11 cm) and never in the forward sonar's cone
@@ -157,6 +160,12 @@ def test_a_trial_counts_its_collisions_per_maneuver_and_lists_them_as_failed_run
     hits = ts.frame[["contact_x_cm", "contact_y_cm"]].to_numpy()  # the CSV's columns
     assert np.allclose(hits[:2], [[29.0, -10.0]] * 2, atol=0.5)  # the post's near side
     assert np.isnan(hits[2:]).all()  # the u-turn's runs hit nothing
+    save_recording(ts, tmp_path / "t.rrd", "all")  # the trial's recording marks the points
+    failed = entity_table(open_recording(tmp_path / "t.rrd"), "world/trials/straight/failed",
+                          "run")
+    assert failed.column("Points2D:labels").to_pylist() == [["run 0 hit"], ["run 1 hit"]]
+    assert np.allclose(failed.column("Points2D:positions").to_pylist(), [[[29.0, -10.0]]] * 2,
+                       atol=0.5)
 
 
 def test_a_recording_marks_the_point_of_contact_and_logs_the_error_line(tmp_path):

@@ -10,7 +10,8 @@ Per maneuver NAME (cm, the maneuver's own frame; docs/recording.md, "Trial recor
 - ``world/trials/NAME/robots/1/trail``: each traced run's whole path, one row per run;
 - ``world/trials/NAME/end``: every finished run's true end point, with its exact pose
   (AnyValues ``x_cm y_cm theta_deg``), one row per run;
-- ``world/trials/NAME/failed``: where each run that could not finish was given up;
+- ``world/trials/NAME/failed``: where each run that could not finish was given up (``run K
+  failed``), or where its body hit an obstacle (``run K hit``);
 - ``errors/NAME/{x_e_cm,y_e_cm,theta_e_deg}``: the end errors of every finished run;
 - ``trials/NAME/failures``: TextLog, ``run K: reason`` for each run that could not finish;
 - ``trials`` (static): AnyValues ``maneuvers``, ``profile``, ``seed``, ``n``, ``robot``,
@@ -209,11 +210,13 @@ def _log_ends(rec: Any, name: str, runs: list[RunResult], color: tuple[int, int,
                          np.array([getattr(r, error) for r in done]))
     failed = [r for r in runs if not r.finished]
     if failed:
-        xy = np.array([r.true_end[:2] for r in failed], dtype=np.float64) / 10.0
+        xy = np.array([r.true_end[:2] if r.contact is None else r.contact for r in failed],
+                      dtype=np.float64) / 10.0
         area.add(xy)
         idx = [rr.TimeColumn(RUN, sequence=np.array([r.run for r in failed], dtype=np.int64))]
         rec.send_columns(f"{base}/failed", indexes=idx, columns=rr.Points2D.columns(
-            positions=xy, labels=[f"run {r.run} failed" for r in failed]))
+            positions=xy, labels=[f"run {r.run} " + ("failed" if r.contact is None else "hit")
+                                  for r in failed]))
         send_text(rec, failures_entity(name), idx,
                   [f"run {r.run}: {r.failure}" for r in failed], ["WARN"] * len(failed))
 
