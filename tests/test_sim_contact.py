@@ -4,6 +4,7 @@ sonar misses; trials count and report collisions; the recording marks the point.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -118,7 +119,11 @@ def test_the_paper_profile_keeps_one_forward_sonar_and_a_ring_profile_lists_its_
     paper = load_profile("paper")
     assert paper.sonars == (SonarMount(paper.geometry.sonar_offset_mm, 0.0, 0.0,
                                        paper.sonar.cone_half_angle_deg),)
-    ring = load_profile("ring3").sonars
+    ring3 = load_profile("ring3")
+    ideal = load_profile("ideal")  # ring3 is the ideal robot but for its sonars
+    assert dataclasses.replace(ring3, name="ideal", description=ideal.description) == \
+        ideal.with_ring(ring3.sonars)
+    ring = ring3.sonars
     assert [(m.y_mm, m.heading_deg) for m in ring] == [(0.0, 0.0), (100.0, 0.0), (-100.0, 0.0)]
     assert heeded(ring) == (0, 1, 2)
     around = (*ring, SonarMount(0.0, 110.0, 90.0, 12.0), SonarMount(100.0, -100.0, -40.0, 12.0),
