@@ -12,6 +12,8 @@ paper profile, with the paper's single forward sonar and with the three-sonar ri
   missed); the rest of the robot is the same code;
 - ``hit``: the runs that hit an obstacle with contact on (the robot stopped in ERROR);
 - ``hit, 3 sonars``: the same with the ring;
+- ``hit, 3 sonars, corners 30 deg out``: the same with ring3's corner sonars turned 30
+  degrees outwards (:func:`ring30_of`, the first try at a ring);
 - ``held``: the runs that neither hit anything nor arrived (carried out the whole program):
   the sonar stopped the robot short of the obstacle and it stayed there (3 s at rest with
   the OBSTACLE flag, or 30 s of simulated time).
@@ -61,6 +63,15 @@ RING3 = "ring3"
 def ring_of(profile: RobotProfile) -> RobotProfile:
     """``profile`` with the sonars of robot/profiles/ring3.toml."""
     return profile.with_ring(load_profile(RING3).sonars)
+
+
+def ring30_of(profile: RobotProfile) -> RobotProfile:
+    """``profile`` with ring3's sonars, the corner ones turned 30 degrees outwards."""
+    from dataclasses import replace
+
+    return profile.with_ring(tuple(
+        replace(m, heading_deg=math.copysign(30.0, m.y_mm)) if m.y_mm else m
+        for m in load_profile(RING3).sonars))
 
 
 def _robot(profile: RobotProfile, run: int, start: tuple[float, float, float],
@@ -164,6 +175,8 @@ def _count(job: tuple[str, str, str]) -> tuple[str, str, str, int, int, int]:
     profile = load_profile(profile_name)
     if variant == "ring":
         profile = ring_of(profile)
+    elif variant == "ring30":
+        profile = ring30_of(profile)
     runs = ATTACKS[attack]()
     got = [drive(profile, k, start, ob, cmds, contact=variant != "before")
            for k, (start, ob, cmds) in enumerate(runs)]
@@ -176,18 +189,19 @@ def measure() -> None:
     from trials.batch import make_pool
 
     jobs = [(a, p, v) for a in ATTACKS for p in ("ideal", "paper")
-            for v in ("before", "one", "ring")]
+            for v in ("before", "one", "ring", "ring30")]
     print(f"load average {os.getloadavg()[0]:.2f}")
     with make_pool() as pool:
         got = {(a, p, v): (h, k, n) for a, p, v, h, k, n in pool.map(_count, jobs)}
     print("| attack | profile | runs | body overlapped, no contact (before) "
-          "| hit, 1 sonar | held by it | hit, 3 sonars | held by them |")
-    print("|---|---|---|---|---|---|---|---|")
+          "| hit, 1 sonar | held by it | hit, 3 sonars | held by them "
+          "| hit, 3 sonars, corners 30 deg out | held by them |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for a in ATTACKS:
         for p in ("ideal", "paper"):
             n = got[(a, p, "before")][2]
             cells = [str(got[(a, p, "before")][0])] + [
-                str(got[(a, p, v)][i]) for v in ("one", "ring") for i in (0, 1)]
+                str(got[(a, p, v)][i]) for v in ("one", "ring", "ring30") for i in (0, 1)]
             print(f"| {a} | {p} | {n} | " + " | ".join(cells) + " |")
     print(f"load average {os.getloadavg()[0]:.2f}")
 
