@@ -117,7 +117,7 @@ def _clip_to_box(seg: np.ndarray, hl: float, hw: float) -> tuple[np.ndarray, np.
     for p0, dp, half in ((x0, dx, hl), (y0, dy, hw)):
         still = dp == 0.0
         ok &= ~still | (np.abs(p0) <= half)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t1 = (-half - p0) / dp
             t2 = (half - p0) / dp
         moving = ~still
