@@ -150,6 +150,12 @@ def apply_edits(data: bytes, start: int, edits: list[Edit]) -> bytes:
     return bytes(out)
 
 
+TIME_EPS_S = 1e-9
+"""Virtual times this close are the same instant: far above the rounding of a float time after
+days of line time (1.5e-11 s at 1e5 s), far below a byte time (1.04e-4 s at 96,000 baud), so a
+byte due at ``t`` has arrived at ``t`` however ``t`` was summed."""
+
+
 class FaultyChannel:
     """One direction of a line: bytes in at a time, bytes out (maybe damaged) at arrival,
     one ``byte_s`` apart when ``byte_s`` > 0 (a chunk's byte i arrives at its start + i
@@ -196,10 +202,10 @@ class FaultyChannel:
         while queue:
             head = queue[0]
             first, data, taken = head
-            if now < first + taken * self.byte_s - 1e-12:
+            if now < first + taken * self.byte_s - TIME_EPS_S:
                 break
-            arrived = (len(data) if self.byte_s <= 0.0
-                       else min(len(data), int((now - first) / self.byte_s + 1e-9) + 1))
+            arrived = (len(data) if self.byte_s <= 0.0 else min(
+                len(data), int((now - first + TIME_EPS_S) / self.byte_s) + 1))
             parts.append(data[taken:arrived])
             if arrived < len(data):
                 head[2] = arrived
@@ -273,7 +279,8 @@ class MemoryLine:
         :meth:`_advance` adds them, so that skipping changes no poll's time."""
         arrival = self.to_robot.next_arrival()
         last = None
-        while self._next_poll <= until and (arrival is None or self._next_poll < arrival):
+        while self._next_poll <= until and (arrival is None
+                                            or self._next_poll < arrival - TIME_EPS_S):
             last = self._next_poll
             self._next_poll += self.poll_s
             self.polls += 1

@@ -242,3 +242,20 @@ def test_skipping_a_quiet_robot_s_polls_changes_nothing_the_line_carries(
     run, skipped = session(False), session(True)
     assert skipped == run
     assert len(run[0]) == 40
+
+
+def test_a_byte_due_at_a_time_has_arrived_at_that_time_after_hours_of_line_time() -> None:
+    """Float times summed over hours round by more than a byte time's billionth: the channel
+    still hands out each byte at its arrival time (the line stalled for ever before)."""
+    from protocol.faults import FaultyChannel
+
+    channel = FaultyChannel(FaultRates(), np.random.default_rng(0), byte_s=10.0 / 9600)
+    rng = np.random.default_rng(1)
+    for now in 20_000.0 + np.cumsum(rng.uniform(0.0, 0.013, 2000)):
+        channel.carry(b"N0123456789A", float(now))  # a GGET's echo and checked reply
+        got = b""
+        while (arrival := channel.next_arrival()) is not None:
+            part = channel.take(arrival)
+            assert part, f"nothing arrived at {arrival!r}, when the next byte was due"
+            got += part
+        assert got == b"N0123456789A"
