@@ -78,3 +78,17 @@ def _fresh_interpreter_warnings() -> None:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
     warnings.showwarning = show
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _plotting_loaded_before_pools_fork() -> None:
+    """Load matplotlib's figure machinery (with its font list) and pandas once per test
+    process. Trials run in process fork their worker pool from this process, and forked
+    workers start with what it has loaded: without this, every trial's workers import them
+    again (about 1 s of CPU per trial). Tests that check what a command imports run in
+    fresh interpreters and are not affected."""
+    import importlib
+
+    for name in ("matplotlib.figure", "matplotlib.backends.backend_agg",
+                 "matplotlib.backends.backend_svg", "matplotlib.font_manager", "pandas"):
+        importlib.import_module(name)

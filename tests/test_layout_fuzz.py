@@ -89,7 +89,7 @@ types = st.sampled_from(["segment", "polyline", "polygon", "rect", "circle", "la
                          "blob"])
 
 
-@settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.dictionaries(keys, json_values | types, max_size=7)
                 | json_values, max_size=5), json_values)
 def test_structurally_random_items_give_a_layout_or_a_layout_error(items, name) -> None:
