@@ -120,12 +120,19 @@ def test_table_2_and_its_ablation_run_on_the_calibrated_profile(calibrated):
     from trials.maneuvers import MANEUVER_NAMES
     from trials.trial import run_trial_set
 
-    _, out, _ = calibrated
+    from trials.paper import cells
+
+    where, out, _ = calibrated
     paper, cal = load_profile("paper"), load_profile(out)
-    before, after = (run_trial_set(p, MANEUVER_NAMES, 3, 0, record_first=0)
+    before, after = (run_trial_set(p, MANEUVER_NAMES, 3, 1, record_first=0)
                      for p in (paper, cal))
     assert set(after.summary) == set(MANEUVER_NAMES)
     assert all(after.summary[m]["n"] == 3 for m in MANEUVER_NAMES)
+    # the report's Table 2 before and after are these trials' cells (--table2-n 3, seed 1)
+    reported = json.loads((where / "rep" / "umbmark-cal.json").read_text())["table2"]
+    for phase, trial in (("before", before), ("after", after)):
+        assert [c[phase] for c in reported] == pytest.approx(
+            [c["ours"] for c in cells(trial.summary)], rel=1e-12, abs=1e-12)
     assert after.record is not None and after.record.sample is None  # fitted to nothing
     was = before.ablation["diameter"]["lane-change"]["y_e_cm"]["rms"]
     now = after.ablation["diameter"]["lane-change"]["y_e_cm"]["rms"]

@@ -12,6 +12,7 @@ from trials.batch import Job, run_jobs
 from trials.maneuvers import MANEUVER_NAMES
 from trials.paper import cells
 from trials.trial import summarize_runs
+from trials.wearplan import trial_driven
 
 SAME_WITHIN = 0.05
 """A cell whose after / before lies within this of 1 neither shrinks nor grows: the change is
@@ -65,10 +66,14 @@ def change_summary(cells: list[CellChange]) -> str:
 def table2_change(before: RobotProfile, after: RobotProfile, n: int, seed: int,
                   engine: str = "auto") -> list[CellChange]:
     """The 24 cells of Table 2 with ``n`` runs of each maneuver seeded ``seed`` on both
-    profiles (one batch of runs on ``engine``, no ablation), in the paper's order."""
-    jobs = [Job(f"{phase}:{name}", profile, name, n, seed)
-            for phase, profile in (("before", before), ("after", after))
-            for name in MANEUVER_NAMES]
+    profiles (one batch of runs on ``engine``, no ablation), in the paper's order: the runs
+    of ``workbench trial all --n N --seed S --profile P`` (one robot drives the maneuvers in
+    turn, its wheels wearing on: ``trials.wearplan.trial_driven``)."""
+    jobs = []
+    for phase, profile in (("before", before), ("after", after)):
+        driven = trial_driven(profile, MANEUVER_NAMES, n)
+        jobs += [Job(f"{phase}:{name}", profile, name, n, seed, driven_m=driven[name][0],
+                     run_m=driven[name][1]) for name in MANEUVER_NAMES]
     results = run_jobs(jobs, engine=engine)
     rows = {}
     for phase in ("before", "after"):
