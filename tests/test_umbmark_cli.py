@@ -118,9 +118,8 @@ def test_table_2_and_its_ablation_run_on_the_calibrated_profile(calibrated):
     calibrated wheels. (Its wheelbase row is no residual to shrink: the calibrated wheelbase
     also makes up for the wheels' scale error, which has its own row; docs/calibration.md.)"""
     from trials.maneuvers import MANEUVER_NAMES
-    from trials.trial import run_trial_set
-
     from trials.paper import cells
+    from trials.trial import run_trial_set
 
     where, out, _ = calibrated
     paper, cal = load_profile("paper"), load_profile(out)
