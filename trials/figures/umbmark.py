@@ -73,7 +73,7 @@ def umbmark_figure(before: ReturnPoints, after: ReturnPoints | None,
     without an after). ``title``: its two parts, on one line or (one panel) two."""
     panels = [before] if after is None else [before, after, after]
     rows = 2 if after is not None else 6
-    margins = Margins(left=0.8, right=0.3, bottom=0.45 + 0.2 * rows,
+    margins = Margins(left=0.8, right=0.3, bottom=0.65 + 0.2 * rows,
                       top=0.85 if after is not None else 1.05, wspace=0.85)
     fig = new_figure(4.2 * len(panels) + margins.left + margins.right
                      + (len(panels) - 1) * margins.wspace,
