@@ -417,19 +417,21 @@ def _ring(raw: Any) -> tuple[SonarMount, ...]:
                            "sonar")
     if len(raw) > MAX_RING:
         raise ProfileError(f"sonar.ring: at most {MAX_RING} sonars, got {len(raw)}")
-    mounts = []
-    for i, table in enumerate(raw):
-        where = f"sonar.ring[{i}]"
-        extra = set(table) - set(_RING_KEYS)
-        if extra:
-            raise ProfileError(f"{where}.{sorted(extra)[0]}: unknown key")
-        values = {}
-        for key, rule in _RING_KEYS.items():
-            if key not in table:
-                raise ProfileError(f"{where}.{key}: missing")
-            values[key] = _field(where, key, table[key], rule)
-        mounts.append(SonarMount(**values))
-    return tuple(mounts)
+    return tuple(SonarMount(**_exact_table(f"sonar.ring[{i}]", table, _RING_KEYS))
+                 for i, table in enumerate(raw))
+
+
+def _exact_table(where: str, table: dict[str, Any], rules: dict[str, Any]) -> dict[str, Any]:
+    """The values of a table that must have exactly the keys of ``rules``, each checked."""
+    extra = set(table) - set(rules)
+    if extra:
+        raise ProfileError(f"{where}.{sorted(extra)[0]}: unknown key")
+    values = {}
+    for key, rule in rules.items():
+        if key not in table:
+            raise ProfileError(f"{where}.{key}: missing")
+        values[key] = _field(where, key, table[key], rule)
+    return values
 
 
 def _section(section: str, table: Any, rules: dict[str, Any], derived: set[str]
@@ -466,15 +468,7 @@ def _plant(table: Any) -> PlantGeometry | None:
         return None
     if not isinstance(table, dict):
         raise ProfileError("plant: must be a table [plant]")
-    extra = set(table) - set(_PLANT_RULES)
-    if extra:
-        raise ProfileError(f"plant.{sorted(extra)[0]}: unknown key")
-    values = {}
-    for key, rule in _PLANT_RULES.items():
-        if key not in table:
-            raise ProfileError(f"plant.{key}: missing")
-        values[key] = _field("plant", key, table[key], rule)
-    return PlantGeometry(**values)
+    return PlantGeometry(**_exact_table("plant", table, _PLANT_RULES))
 
 
 def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:
