@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robot import commands as c
 from robot.contact import clearances, in_body
@@ -237,3 +239,21 @@ def test_a_zero_length_segment_does_not_blind_the_sonar_to_the_walls(n_rays):
         got = cast_cone(ob, 0.0, 0.0, 0.0, half, 3000.0) if n_rays == 0 else cast_beam(
             ob, 0.0, 0.0, 0.0, half, 3000.0, n_rays)
         assert got == pytest.approx((1000.0, 1000.0, 0.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 6))
+def test_a_ring_s_one_pass_reads_each_sonar_as_its_own_exact_cone(seed, k):
+    from robot.sonar import cast_cone
+    from robot.sonar_ring import cast_cones
+
+    rng = np.random.default_rng(seed)
+    ob = Obstacles.from_shapes(
+        segments=[tuple(v) for v in rng.uniform(-2000.0, 2000.0, (8, 4))],
+        circles=[(*rng.uniform(-2000.0, 2000.0, 2), rng.uniform(10.0, 300.0)) for _ in range(3)])
+    x, y = rng.uniform(-1500.0, 1500.0, k), rng.uniform(-1500.0, 1500.0, k)
+    head, half = rng.uniform(-math.pi, math.pi, k), rng.uniform(0.0, math.radians(60.0), k)
+    got = np.column_stack(cast_cones(ob, x, y, head, half, 2500.0))
+    want = np.array([cast_cone(ob, x[i], y[i], head[i], half[i], 2500.0) for i in range(k)])
+    assert np.array_equal(np.isinf(got[:, 0]), np.isinf(want[:, 0]))
+    assert np.allclose(got, want, rtol=0.0, atol=1e-6, equal_nan=True)
