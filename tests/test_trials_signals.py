@@ -95,3 +95,47 @@ def test_a_killed_trial_takes_its_workers_with_it(tmp_path):
         for w in workers:
             if alive(w):
                 os.kill(w, signal.SIGKILL)
+
+
+FORK_RACE = """
+import os, signal
+from trials.batch import make_pool
+from workbench.recording.signals import terminate_as_interrupt
+
+sent = []
+def sigterm_in_the_fork_hook():  # the moment the race hits: the parent's after-fork hooks
+    if not sent:
+        sent.append(1)
+        os.kill(os.getpid(), signal.SIGTERM)
+os.register_at_fork(after_in_parent=sigterm_in_the_fork_hook)
+
+def worker_mask():
+    return sorted(int(s) for s in signal.pthread_sigmask(signal.SIG_BLOCK, []))
+
+with terminate_as_interrupt():
+    pool = make_pool(2)
+    try:
+        try:
+            pool.submit(worker_mask).result()
+        except KeyboardInterrupt:
+            print("interrupted")
+        else:
+            print("lost")
+        held = {int(signal.SIGINT), int(signal.SIGTERM), int(signal.SIGHUP)}
+        print("parent holds", sorted(held & set(signal.pthread_sigmask(signal.SIG_BLOCK, []))))
+        print("worker holds", sorted(held & set(pool.submit(worker_mask).result())))
+    finally:
+        pool.terminate()
+"""
+
+
+def test_a_sigterm_that_lands_while_the_pool_forks_still_ends_the_trial():
+    # Python swallows an exception raised in an after-fork hook: a SIGTERM turned
+    # KeyboardInterrupt that arrived there was lost and the trial ran on (seen as a flaky
+    # SIGTERM test). The pool holds the ending signals over its forks; the workers let them
+    # through again.
+    done = subprocess.run([sys.executable, "-c", FORK_RACE], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+    assert done.stdout.splitlines() == ["interrupted", "parent holds []", "worker holds []"], (
+        done.stdout, done.stderr)
+    assert "Exception ignored" not in done.stderr, done.stderr

@@ -15,8 +15,8 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Any
@@ -82,17 +82,43 @@ def _chunks(jobs: Sequence[Job], workers: int) -> list[tuple[Job, int, int]]:
 PR_SET_PDEATHSIG = 1
 """prctl option: the signal this process gets when its parent dies (Linux)."""
 
+HELD_SIGNALS: frozenset[int] = frozenset(
+    int(getattr(signal, name)) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+    if hasattr(signal, name))
+"""Signals held back while the pool forks its workers (:func:`_signals_held`)."""
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Hold Ctrl-C, SIGTERM and SIGHUP back within the block; one that came is acted on as
+    the block ends. A fork runs the parent's after-fork hooks (logging's lock release), and
+    Python prints and swallows an exception raised there: a SIGTERM turned KeyboardInterrupt
+    that landed in one was lost and the trial ran on. Held, it arrives in ordinary code. The
+    workers inherit the held mask and release it themselves (:func:`_worker_start`). Does
+    nothing where ``pthread_sigmask`` is missing."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
 
 def _worker_start(parent_pid: int) -> None:
     """In each worker, first: Ctrl-C is the parent's to handle (a terminal sends it to every
     process of the group; a worker would print a traceback), SIGTERM ends the worker at once
     (the handler a fork inherits would turn it into a traceback too), and on Linux the worker
     is sent SIGTERM when its parent dies, however it dies, so that no worker runs on for
-    good."""
+    good. The worker is forked with those signals held (:func:`_signals_held`); it lets them
+    through once its own handlers are in place, so one sent meanwhile acts as these say."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if hasattr(signal, "SIGHUP"):
         signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, HELD_SIGNALS)
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             import ctypes
@@ -106,7 +132,12 @@ def _worker_start(parent_pid: int) -> None:
 class WorkerPool(ProcessPoolExecutor):
     """A process pool whose workers end with the work: leaving its ``with`` block on an
     exception (Ctrl-C, SIGTERM as KeyboardInterrupt, an error) ends the workers at once
-    instead of waiting for what they are running and what is queued."""
+    instead of waiting for what they are running and what is queued. Its workers are forked
+    (within :meth:`submit`) with the ending signals held, so none is lost in a fork."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        with _signals_held():
+            return super().submit(fn, *args, **kwargs)
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> bool | None:
