@@ -243,25 +243,21 @@ def test_a_dead_port_marks_its_robot_error_while_the_other_robot_goes_on() -> No
     assert live_state.true == pytest.approx(in_process_square("paper", 5, 2).true_pose, abs=1e-3)
 
 
-def test_workbench_run_on_the_emulator_over_a_pty_ends_where_the_sim_ends() -> None:
+def test_workbench_run_on_the_emulator_over_a_pty_ends_where_the_sim_ends(workbench_cli) -> None:
     program = os.path.join(os.path.dirname(__file__), "..", "examples", "square.cmd")
     if not os.path.exists(program):
         pytest.skip("examples/square.cmd is not in this tree")
-    cli = [sys.executable, "-c", "from workbench.cli import main; main()"]
     proc, device = start_cli("robot", "serve", "--pty", "--profile", "paper", "--seed", "6",
                              "--poll-ms", "1", "--baud", "115200", "--dialect", "checked")
     try:
-        serial_run = subprocess.run(
-            [*cli, "run", program, "--robot", f"1=serial:{device}", "--profile", "paper",
-             "--seed", "6", "--json", "--dialect", "checked"], capture_output=True, text=True,
-            timeout=60)
+        serial_run = workbench_cli("run", program, "--robot", f"1=serial:{device}", "--profile",
+                                   "paper", "--seed", "6", "--json", "--dialect", "checked")
         assert proc.wait(10) == 0  # the run closed the line
     finally:
         proc.kill()
         proc.wait()
-    sim_run = subprocess.run([*cli, "run", program, "--robot", "1=sim", "--profile", "paper",
-                              "--seed", "6", "--json"], capture_output=True, text=True,
-                             timeout=60)
+    sim_run = workbench_cli("run", program, "--robot", "1=sim", "--profile", "paper", "--seed",
+                            "6", "--json")
     import json
 
     assert serial_run.returncode == 0, serial_run.stderr

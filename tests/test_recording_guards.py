@@ -210,15 +210,14 @@ def test_a_rename_over_a_directory_keeps_the_partial_file_and_says_where(tmp_pat
     assert partial_path(target).read_bytes() == b"RRF2 whole recording"
 
 
-def test_without_a_vulkan_driver_the_screenshot_names_the_package(tmp_path):
+def test_without_a_vulkan_driver_the_screenshot_names_the_package(tmp_path, workbench_cli):
     """The Vulkan loader pointed at no driver file, as on a machine without one."""
     from tests.test_recording_fuzz import BASE
 
-    env = {**ENV, "VK_DRIVER_FILES": str(tmp_path / "none.json"),
+    env = {"VK_DRIVER_FILES": str(tmp_path / "none.json"),
            "VK_ICD_FILENAMES": str(tmp_path / "none.json")}
-    done = subprocess.run(["workbench", "view", str(BASE), "--screenshot",
-                           str(tmp_path / "x.png")], capture_output=True, text=True,
-                          timeout=180, env=env, cwd=ROOT)
+    done = workbench_cli("view", str(BASE), "--screenshot", str(tmp_path / "x.png"), env=env,
+                         cwd=ROOT)
     assert done.returncode == 1
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1, done.stderr
@@ -228,7 +227,7 @@ def test_without_a_vulkan_driver_the_screenshot_names_the_package(tmp_path):
     assert not (tmp_path / "x.png").exists()
 
 
-def test_a_recording_named_like_an_option_is_viewed_not_obeyed(tmp_path):
+def test_a_recording_named_like_an_option_is_viewed_not_obeyed(tmp_path, workbench_cli):
     """`workbench view ./--save=pwn.rrd --screenshot s.png` once had the viewer save pwn.rrd."""
     from tests.test_recording_fuzz import BASE
     from tests.test_recording_view import _ensure_vulkan_driver
@@ -236,8 +235,7 @@ def test_a_recording_named_like_an_option_is_viewed_not_obeyed(tmp_path):
     _ensure_vulkan_driver()
     name = "--save=pwn.rrd"
     (tmp_path / name).write_bytes(BASE.read_bytes())
-    done = subprocess.run(["workbench", "view", f"./{name}", "--screenshot", "s.png"],
-                          capture_output=True, text=True, timeout=240, env=ENV, cwd=tmp_path)
+    done = workbench_cli("view", f"./{name}", "--screenshot", "s.png", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "s.png").stat().st_size > 0
     assert not (tmp_path / "pwn.rrd").exists()

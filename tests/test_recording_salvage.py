@@ -83,17 +83,25 @@ def _message_spans(data: bytes) -> list[tuple[int, int]]:
     return spans
 
 
-def _replay_csv(recording: Path, out: Path) -> tuple[subprocess.CompletedProcess[str],
-                                                       list[dict[str, str]]]:
-    done = subprocess.run([workbench_exe(), "replay", str(recording),
-                           "--csv", str(out)], cwd=ROOT, env=ENV, capture_output=True,
-                          text=True, timeout=300)
-    rows = list(csv.DictReader(out.open())) if out.exists() else []
-    return done, rows
+@pytest.fixture
+def replay_csv(workbench_cli):
+    """``workbench replay RECORDING --csv OUT`` in this process: (the command, the rows)."""
+
+    def replay(recording: Path, out: Path) -> tuple[subprocess.CompletedProcess[str],
+                                                    list[dict[str, str]]]:
+        done = workbench_cli("replay", str(recording), "--csv", str(out), cwd=ROOT)
+        return done, _rows(out)
+
+    return replay
 
 
-def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tmp_path):
-    done, rows = _replay_csv(killed_recording, tmp_path / "killed.csv")
+def _rows(out: Path) -> list[dict[str, str]]:
+    return list(csv.DictReader(out.open())) if out.exists() else []
+
+
+def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tmp_path,
+                                                           replay_csv):
+    done, rows = replay_csv(killed_recording, tmp_path / "killed.csv")
     assert done.returncode == 0, done.stderr
     assert "workbench: warning: " in done.stderr and "killed" in done.stderr
     assert "Traceback" not in done.stderr and "RerunWarning" not in done.stderr
@@ -102,7 +110,7 @@ def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tm
 
 
 def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_recording,
-                                                                     tmp_path):
+                                                                     tmp_path, replay_csv):
     data = killed_recording.read_bytes()
     # cut in the middle of the second telemetry batch (not at a fixed fraction of the file:
     # a batch is about 1 MB, and where the kill fell decides how many were written)
@@ -114,10 +122,10 @@ def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_reco
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(data[:cut_at])
     assert whole_messages_length(cut.read_bytes()) == start  # ends mid-message
-    done, rows = _replay_csv(cut, tmp_path / "cut.csv")
+    done, rows = replay_csv(cut, tmp_path / "cut.csv")
     assert done.returncode == 0, done.stderr
     assert "ends in the middle of a message" in done.stderr
-    _, all_rows = _replay_csv(killed_recording, tmp_path / "all.csv")
+    _, all_rows = replay_csv(killed_recording, tmp_path / "all.csv")
     assert 100 < len(rows) < len(all_rows)
     # what was read is what was recorded; an entity whose last batch was cut off is blank
     # in the last rows (its values arrive in batches of ticks, not with every tick)
@@ -129,7 +137,8 @@ def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_reco
     assert sum(1 for r in rows if r["true_x_cm"]) > 100
 
 
-def test_a_recording_cut_short_is_viewed_from_its_whole_messages(killed_recording, tmp_path):
+def test_a_recording_cut_short_is_viewed_from_its_whole_messages(killed_recording, tmp_path,
+                                                                 workbench_cli):
     from tests.test_recording_view import _ensure_vulkan_driver
 
     pil = pytest.importorskip("PIL.Image")
@@ -138,9 +147,7 @@ def test_a_recording_cut_short_is_viewed_from_its_whole_messages(killed_recordin
     cut = tmp_path / "cut.rrd"
     cut.write_bytes(data[:len(data) // 3])
     png = tmp_path / "cut.png"
-    done = subprocess.run([workbench_exe(), "view", str(cut),
-                           "--screenshot", str(png)], cwd=ROOT, env=ENV,
-                          capture_output=True, text=True, timeout=240)
+    done = workbench_cli("view", str(cut), "--screenshot", str(png), cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert "ends in the middle of a message" in done.stderr
     rgb = np.asarray(pil.open(png).convert("RGB")).astype(int)

@@ -54,12 +54,11 @@ def _near(rgb: np.ndarray, color: tuple[int, ...], tol: int = 40) -> np.ndarray:
     return (np.abs(rgb.astype(int) - np.array(color[:3])) <= tol).all(axis=-1)
 
 
-def test_screenshot_shows_the_room_and_the_square(room_recording, tmp_path):
+def test_screenshot_shows_the_room_and_the_square(room_recording, tmp_path, workbench_cli):
     pil = pytest.importorskip("PIL.Image")
     _ensure_vulkan_driver()
     png = tmp_path / "shot.png"
-    done = subprocess.run(["workbench", "view", str(room_recording), "--screenshot", str(png)],
-                          capture_output=True, text=True, timeout=180, env=ENV)
+    done = workbench_cli("view", str(room_recording), "--screenshot", str(png))
     assert done.returncode == 0, done.stderr
     image = np.asarray(pil.open(png).convert("RGB"))
     h, w, _ = image.shape
