@@ -47,8 +47,16 @@ def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path
 def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path, workbench):
     args = ("trial", "straight", "--n", "4", "--json", "--no-ablation", "--out", str(tmp_path))
     a = json.loads(workbench(*args, "--seed", "7").stdout)
-    b = json.loads(workbench(*args, "--seed", "7").stdout)
     c = json.loads(workbench(*args, "--seed", "8").stdout)
+    # the same seed again, run by the library in this process without a pool (no figures
+    # drawn a second time): the very numbers the command printed
+    from robot.profile import load_profile
+    from trials.report import summary_json
+    from trials.trial import run_trial_set
+
+    again = run_trial_set(load_profile("paper"), ["straight"], 4, 7, profile_name="paper",
+                          ablation=False, workers=1)
+    b = json.loads(json.dumps(summary_json(again)))
     assert a == b and a != c
 
 
