@@ -6,8 +6,10 @@ The program is issue 14's: ``LOGON 1`` / ``10 GGET 1`` / ``GOTO 10`` (the natura
 wait for a robot), on a simulated robot, run through `workbench run`'s own code
 (``workbench.runner.make_session``, ``workbench.running.carry_out``) until ``--max-s``
 stops it. Prints the resident memory (RSS, from /proc) after the first minute of session
-time and at the end, their ratio (target: within 10%), the GGET replies the program got,
-and the session seconds per wall second. Each GGET takes the time its exchange takes at
+time and at the end, their ratio (target: within 10%), the RSS at every tenth of the run and
+the ratio of the end to the half-way mark (growth in the steady state: a buffer that fills
+once in the first wall seconds shows in the first ratio, a leak in both), the GGET replies the
+program got, and the session seconds per wall second. Each GGET takes the time its exchange takes at
 9600 baud (``protocol.line_time``: 16.5 ms, which ends at the robot's second 10 ms tick), so
 an hour of session time is 180,000 replies.
 With ``--save`` the session is recorded too (the recorder's memory then counts).
@@ -56,10 +58,13 @@ def main() -> None:
         replies = Replies()
         session.listeners.append(replies)
         first: dict[str, float] = {}
+        tenths: list[float] = []  # RSS, MB, at each tenth of max_s
 
         def sample(s: object) -> None:
             if not first and session.now_s >= FIRST_S:
                 first.update(rss_mb=rss_mb(), wall=time.perf_counter())
+            if session.now_s >= (len(tenths) + 1) * max_s / 10.0:
+                tenths.append(rss_mb())
 
         session.step_hooks.append(sample)
         recorder = None
@@ -81,6 +86,10 @@ def main() -> None:
     print(f"  RSS after {FIRST_S:g} s of session time {first.get('rss_mb', 0.0):.1f} MB, "
           f"at the end {end_rss:.1f} MB: ratio {end_rss / first.get('rss_mb', end_rss):.3f} "
           "(target <= 1.10)")
+    if len(tenths) >= 5:
+        half = tenths[4]
+        print(f"  RSS at each tenth: {' '.join(f'{m:.1f}' for m in tenths)} MB; "
+              f"end / half-way {end_rss / half:.3f}")
     print(f"  load: {os.getloadavg()[0]:.2f} (1-minute average)")
 
 
