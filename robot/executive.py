@@ -22,6 +22,7 @@ from robot.commands import Command
 from robot.errors import OutOfRange, WrongMode
 from robot.fifo import CommandFifo
 from robot.frames import TWO_PI, Pose, compose, to_frame, wrap_angle
+from robot.motions import ActiveMotion, Brake, Segment, Spin
 from robot.profile import RobotProfile
 from robot.ramp import approach_speed, braking_distance
 from robot.status import PoseReport, Status, status_word
@@ -46,42 +47,6 @@ _MANUAL_WHEELS = {
     1: (1.0, 1.0), 2: (-1.0, -1.0), 3: (-0.5, 0.5), 4: (0.5, -0.5),
     5: (0.5, 1.0), 6: (1.0, 0.5), 7: (-0.5, -1.0), 8: (-1.0, -0.5),
 }
-
-
-class _Segment:
-    """The active path: frame pose in the reference frame, where it ends, and its command."""
-
-    __slots__ = ("cos", "end_x_mm", "frame", "is_stop", "rest_ahead", "seq", "sin", "tail_mm",
-                 "theta_rad", "x_mm", "y_mm")
-
-    def __init__(self, frame: Pose, end_x_mm: float, is_stop: bool, seq: int) -> None:
-        self.frame = frame
-        self.x_mm, self.y_mm, self.theta_rad = frame
-        self.cos = math.cos(frame[2])  # what robot.frames.to_frame takes of the frame
-        self.sin = math.sin(frame[2])
-        self.end_x_mm = end_x_mm
-        self.is_stop = is_stop
-        self.seq = seq
-        self.tail_mm: float | None = None  # length of queued paths after this; None: unknown
-        self.rest_ahead = True  # the robot must rest at this path's end (no queued next path)
-
-
-class _Spin:
-    __slots__ = ("seq", "target_rad")
-
-    def __init__(self, target_rad: float, seq: int) -> None:
-        self.target_rad = target_rad
-        self.seq = seq
-
-
-class _Brake:
-    """After CANCEL: the wheels ramp down to rest, then the robot is IDLE."""
-
-    __slots__ = ()
-    seq = 0
-
-
-ActiveMotion = _Segment | _Spin | _Brake | None
 
 
 class Executive:
@@ -130,7 +95,7 @@ class Executive:
         self._rem_right = 0.0
         self._manual_wheels = (0.0, 0.0)
         self._manual_left_s = 0.0
-        self._aim: tuple[float, float, _Segment] | None = None  # temporary target, path frame
+        self._aim: tuple[float, float, Segment] | None = None  # temporary target, path frame
         self.time_s = 0.0
 
     # ------------------------------------------------------------------ commands
@@ -176,7 +141,7 @@ class Executive:
             case c.Cancel():
                 self.fifo.clear()
                 self.hold = False
-                self.motion = _Brake() if self._moving() else None
+                self.motion = Brake() if self._moving() else None
             case c.SetPose(x_mm=x, y_mm=y, theta_rad=t):
                 self.x_mm, self.y_mm, self.theta_rad = compose(self.frame, (x, y, t))
             case c.GSetPose(x_mm=x, y_mm=y, theta_rad=t):
@@ -194,7 +159,7 @@ class Executive:
         """Enter ERROR with ``message``; motion brakes to rest and the FIFO is kept."""
         self.error_message = message
         if self._moving():
-            self.motion = _Brake()
+            self.motion = Brake()
 
     def bumped(self, message: str) -> None:
         """The bumper is pressed (the body touched something, ``robot.contact``): ERROR with
@@ -287,7 +252,7 @@ class Executive:
     # ------------------------------------------------------------------ planning
 
     def _plan_dirty(self) -> None:
-        if isinstance(self.motion, _Segment):
+        if isinstance(self.motion, Segment):
             self.motion.tail_mm = None
 
     def _next_path_frame(self, frame: Pose, command: Command) -> tuple[Pose, float, bool] | None:
@@ -301,7 +266,7 @@ class Executive:
             return (command.x_mm, command.y_mm, command.theta_rad), 0.0, True
         return None
 
-    def _tail_length(self, seg: _Segment) -> float:
+    def _tail_length(self, seg: Segment) -> float:
         """Length (mm) of the queued paths after ``seg`` up to the next rest point; 0 when the
         robot must rest at the end of ``seg``."""
         if seg.is_stop:
@@ -336,7 +301,7 @@ class Executive:
             if isinstance(command, c.Velocity):
                 self.cruise_mm_s = command.speed_mm_s
             elif isinstance(command, c.Spin):
-                self.motion = _Spin(self.theta_rad + command.theta_rad, seq)
+                self.motion = Spin(self.theta_rad + command.theta_rad, seq)
             else:
                 nxt = self._next_path_frame(self.frame, command)
                 assert nxt is not None
@@ -345,10 +310,10 @@ class Executive:
     def _enter_segment(self, nxt: tuple[Pose, float, bool], seq: int) -> None:
         frame, end_x, is_stop = nxt
         self.frame = frame
-        self.motion = seg = _Segment(frame, end_x, is_stop, seq)
+        self.motion = seg = Segment(frame, end_x, is_stop, seq)
         self._frame_cos, self._frame_sin = seg.cos, seg.sin
 
-    def _switch_at_exit(self, seg: _Segment, x_mm: float) -> _Segment:
+    def _switch_at_exit(self, seg: Segment, x_mm: float) -> Segment:
         """At or past the exit point of a GO with a queued next path, take the next path(s)."""
         while (not seg.is_stop and x_mm >= seg.end_x_mm and self._successor_is_path()):
             seq, command = self.fifo.pop()
@@ -384,15 +349,15 @@ class Executive:
         motion = self.motion
         self._aim = None
         kind = type(motion)
-        if kind is _Segment:
+        if kind is Segment:
             paused = self.hold or self.manual or self.error_message is not None
             want_left, want_right = self._track(motion, paused, range_mm)  # type: ignore[arg-type]
-        elif kind is _Spin:
+        elif kind is Spin:
             paused = self.hold or self.manual or self.error_message is not None
             want_left, want_right = self._spin(motion, paused)  # type: ignore[arg-type]
         else:
             want_left = want_right = 0.0
-            if kind is _Brake:
+            if kind is Brake:
                 if not self._moving():
                     self.motion = None
             else:
@@ -440,7 +405,7 @@ class Executive:
         self.theta_rad = theta + d_theta
         return pulses_left, pulses_right
 
-    def _track(self, seg: _Segment, paused: bool, range_mm: float) -> tuple[float, float]:
+    def _track(self, seg: Segment, paused: bool, range_mm: float) -> tuple[float, float]:
         # robot.frames.to_frame, the pose in the path frame
         dx, dy = self.x_mm - seg.x_mm, self.y_mm - seg.y_mm
         x = seg.cos * dx + seg.sin * dy
@@ -511,7 +476,7 @@ class Executive:
             if range_mm <= self._stop_margin_mm + reach + speed * self._period_s:
                 self.obstacle = True
 
-    def _spin(self, spin: _Spin, paused: bool) -> tuple[float, float]:
+    def _spin(self, spin: Spin, paused: bool) -> tuple[float, float]:
         remaining_rad = spin.target_rad - self.theta_rad
         arc_mm = abs(remaining_rad) * 0.5 * self._wheelbase_mm
         speed = self.speed_mm_s
@@ -529,11 +494,4 @@ class Executive:
         self.speed_mm_s = speed
         direction = 1.0 if remaining_rad > 0.0 else -1.0
         return -direction * speed, direction * speed
-
-
-def braking_distance_mm(profile: RobotProfile, speed_mm_s: float) -> float:
-    """Distance the robot needs to rest from ``speed_mm_s`` under HOLD (planned deceleration),
-    plus one period of travel and the ramp's lag."""
-    decel = profile.motion.path_decel_mm_s2
-    return braking_distance(speed_mm_s, decel) + speed_mm_s * profile.timing.control_period_s
 

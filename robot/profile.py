@@ -8,7 +8,6 @@ naming the file and the key, e.g. ``paper.toml: controller.k1: must be in [0, 1)
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,6 +16,17 @@ from typing import Any
 from robot.controller import Gains
 from robot.errors import ProfileError
 from robot.files import read_user_text
+from robot.profile_rules import (
+    COUNT,
+    any_number,
+    check_field,
+    exact_table,
+    half_angle_deg,
+    non_negative,
+    positive,
+    seed_list,
+    unit_interval,
+)
 
 PROFILE_DIR = Path(__file__).with_name("profiles")
 PROFILE_MAX_BYTES = 256 * 1024
@@ -281,83 +291,41 @@ class RobotProfile:
             self, errors=errors, plant=None if plant == PlantGeometry.of(believed) else plant)
 
 
-def _positive(v: float) -> str | None:
-    return None if v > 0 else "must be > 0"
-
-
-def _non_negative(v: float) -> str | None:
-    return None if v >= 0 else "must be >= 0"
-
-
-def _any(_: float) -> str | None:
-    return None
-
-
-def _unit_interval(v: float) -> str | None:
-    return None if 0 <= v < 1 else "must be in [0, 1)"
-
-
-def _half_angle_deg(v: float) -> str | None:
-    return None if 0 <= v < 90 else "must be in [0, 90)"
-
-
-_COUNT = "count"
-"""Rule of a whole number >= 0 (``int`` is the rule of one >= 1)."""
-
-
 _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
     "geometry": (Geometry, {
-        "wheelbase_mm": _positive, "mm_per_pulse_left": _positive,
-        "mm_per_pulse_right": _positive, "body_length_mm": _positive,
-        "body_width_mm": _positive, "sonar_offset_mm": _non_negative,
+        "wheelbase_mm": positive, "mm_per_pulse_left": positive,
+        "mm_per_pulse_right": positive, "body_length_mm": positive,
+        "body_width_mm": positive, "sonar_offset_mm": non_negative,
     }),
-    "timing": (Timing, {"control_period_s": _positive, "sonar_period_s": _positive}),
+    "timing": (Timing, {"control_period_s": positive, "sonar_period_s": positive}),
     "motion": (Motion, {
-        "speed_min_mm_s": _positive, "speed_max_mm_s": _positive,
-        "speed_default_mm_s": _positive, "wheel_accel_mm_s2": _positive,
-        "path_decel_mm_s2": _positive, "spin_speed_mm_s": _positive,
-        "manual_speed_mm_s": _positive, "manual_hold_s": _positive, "fifo_capacity": int,
+        "speed_min_mm_s": positive, "speed_max_mm_s": positive,
+        "speed_default_mm_s": positive, "wheel_accel_mm_s2": positive,
+        "path_decel_mm_s2": positive, "spin_speed_mm_s": positive,
+        "manual_speed_mm_s": positive, "manual_hold_s": positive, "fifo_capacity": int,
     }),
     "controller": (Gains, {
-        "k1": _unit_interval, "k2_mm_per_rad": _non_negative, "k3_s": _positive,
-        "k4_mm": _positive,
+        "k1": unit_interval, "k2_mm_per_rad": non_negative, "k3_s": positive,
+        "k4_mm": positive,
     }),
     "sonar": (SonarSpec, {
-        "max_range_mm": _positive, "cone_half_angle_deg": _half_angle_deg, "n_rays": _COUNT,
-        "range_noise_mm": _non_negative, "stop_margin_mm": _non_negative,
-        "resume_hysteresis_mm": _non_negative,
+        "max_range_mm": positive, "cone_half_angle_deg": half_angle_deg, "n_rays": COUNT,
+        "range_noise_mm": non_negative, "stop_margin_mm": non_negative,
+        "resume_hysteresis_mm": non_negative,
     }),
     "errors": (ErrorModel, {
-        "placement_sigma_mm": _non_negative, "placement_sigma_deg": _non_negative,
-        "slip_per_accel_s2": _non_negative, "slip_accel_sigma_s2": _non_negative,
-        "slip_sigma": _non_negative,
-        "wear_per_m": _non_negative, "scale_error": _any,
-        "scale_sigma": _non_negative, "diameter_mismatch": _any,
-        "diameter_mismatch_sigma": _non_negative,
-        "wheelbase_error_mm": _any, "pulse_quantization": bool,
+        "placement_sigma_mm": non_negative, "placement_sigma_deg": non_negative,
+        "slip_per_accel_s2": non_negative, "slip_accel_sigma_s2": non_negative,
+        "slip_sigma": non_negative,
+        "wear_per_m": non_negative, "scale_error": any_number,
+        "scale_sigma": non_negative, "diameter_mismatch": any_number,
+        "diameter_mismatch_sigma": non_negative,
+        "wheelbase_error_mm": any_number, "pulse_quantization": bool,
     }),
     "measurement": (Measurement, {
-        "position_sigma_mm": _non_negative, "heading_sigma_deg": _non_negative,
+        "position_sigma_mm": non_negative, "heading_sigma_deg": non_negative,
     }),
 }
-
-
-def _field(where: str, key: str, raw: Any, rule: Any) -> Any:
-    if rule is bool:
-        if not isinstance(raw, bool):
-            raise ProfileError(f"{where}.{key}: must be true or false, got {raw!r}")
-        return raw
-    if rule is int or rule is _COUNT:
-        least = 1 if rule is int else 0
-        if isinstance(raw, bool) or not isinstance(raw, int) or raw < least:
-            raise ProfileError(f"{where}.{key}: must be a whole number >= {least}, got {raw!r}")
-        return raw
-    if isinstance(raw, bool) or not isinstance(raw, int | float) or not math.isfinite(raw):
-        raise ProfileError(f"{where}.{key}: must be a finite number, got {raw!r}")
-    problem = rule(float(raw))
-    if problem:
-        raise ProfileError(f"{where}.{key}: {problem}, got {raw!r}")
-    return float(raw)
 
 
 def profile_from_dict(data: dict[str, Any], source: str = "<profile>") -> RobotProfile:
@@ -384,25 +352,17 @@ def _fit_record(table: Any) -> FitRecord | None:
     for key in ("target", "method"):
         if not isinstance(table[key], str) or not table[key]:
             raise ProfileError(f"fit.{key}: must be a non-empty string, got {table[key]!r}")
-    seeds = table["data_seeds"]
-    if (not isinstance(seeds, list) or not seeds
-            or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in seeds)):
-        raise ProfileError(f"fit.data_seeds: must be a list of whole numbers >= 0, "
-                           f"got {seeds!r}")
-    runs = _field("fit", "runs_per_maneuver", table["runs_per_maneuver"], int)
-    held = table.get("held_out_seeds", [])
-    if (not isinstance(held, list)
-            or any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in held)):
-        raise ProfileError(f"fit.held_out_seeds: must be a list of whole numbers >= 0, "
-                           f"got {held!r}")
+    seeds = seed_list("fit", "data_seeds", table["data_seeds"], empty=False)
+    runs = check_field("fit", "runs_per_maneuver", table["runs_per_maneuver"], int)
+    held = seed_list("fit", "held_out_seeds", table.get("held_out_seeds", []), empty=True)
     if set(held) & set(seeds):
         raise ProfileError(f"fit.held_out_seeds: seed {min(set(held) & set(seeds))} is also "
                            "a data seed")
     return FitRecord(table["target"], tuple(seeds), runs, table["method"], tuple(held))
 
 
-_RING_KEYS = {"x_mm": _any, "y_mm": _any, "heading_deg": _any,
-              "cone_half_angle_deg": _half_angle_deg}
+_RING_KEYS = {"x_mm": any_number, "y_mm": any_number, "heading_deg": any_number,
+              "cone_half_angle_deg": half_angle_deg}
 _RING_REPLACES = (("geometry", "sonar_offset_mm"), ("sonar", "cone_half_angle_deg"))
 """Keys of the single forward sonar that a profile with a ring must leave out."""
 MAX_RING = 32
@@ -417,21 +377,8 @@ def _ring(raw: Any) -> tuple[SonarMount, ...]:
                            "sonar")
     if len(raw) > MAX_RING:
         raise ProfileError(f"sonar.ring: at most {MAX_RING} sonars, got {len(raw)}")
-    return tuple(SonarMount(**_exact_table(f"sonar.ring[{i}]", table, _RING_KEYS))
+    return tuple(SonarMount(**exact_table(f"sonar.ring[{i}]", table, _RING_KEYS))
                  for i, table in enumerate(raw))
-
-
-def _exact_table(where: str, table: dict[str, Any], rules: dict[str, Any]) -> dict[str, Any]:
-    """The values of a table that must have exactly the keys of ``rules``, each checked."""
-    extra = set(table) - set(rules)
-    if extra:
-        raise ProfileError(f"{where}.{sorted(extra)[0]}: unknown key")
-    values = {}
-    for key, rule in rules.items():
-        if key not in table:
-            raise ProfileError(f"{where}.{key}: missing")
-        values[key] = _field(where, key, table[key], rule)
-    return values
 
 
 def _section(section: str, table: Any, rules: dict[str, Any], derived: set[str]
@@ -453,12 +400,12 @@ def _section(section: str, table: Any, rules: dict[str, Any], derived: set[str]
         elif key not in table:
             raise ProfileError(f"{section}.{key}: missing")
         else:
-            values[key] = _field(section, key, table[key], rule)
+            values[key] = check_field(section, key, table[key], rule)
     return values
 
 
-_PLANT_RULES = {"wheelbase_mm": _positive, "mm_per_pulse_left": _positive,
-                "mm_per_pulse_right": _positive}
+_PLANT_RULES = {"wheelbase_mm": positive, "mm_per_pulse_left": positive,
+                "mm_per_pulse_right": positive}
 """The optional table ``[plant]`` (:class:`PlantGeometry`)."""
 
 
@@ -468,7 +415,7 @@ def _plant(table: Any) -> PlantGeometry | None:
         return None
     if not isinstance(table, dict):
         raise ProfileError("plant: must be a table [plant]")
-    return PlantGeometry(**_exact_table("plant", table, _PLANT_RULES))
+    return PlantGeometry(**exact_table("plant", table, _PLANT_RULES))
 
 
 def _profile_from_dict(data: dict[str, Any]) -> RobotProfile:

@@ -9,7 +9,7 @@ import pytest
 
 from robot import commands as c
 from robot.errors import FifoFull, OutOfRange, WrongMode
-from robot.executive import braking_distance_mm
+from robot.motions import braking_distance_mm
 from robot.profile import load_profile
 from robot.sim import SimRobot
 from robot.status import Status, unpack_status_word
