@@ -9,8 +9,11 @@ exchange instead of failing later with "no reply after 5 attempts".
 
 from __future__ import annotations
 
+from protocol import codec
 from protocol.codec import RESERVED_STATUS_BITS
+from protocol.delivery import Transient
 from protocol.dialect import DIALECTS, Dialect
+from protocol.port import LinkConfig
 
 GREETING = "N"
 """The query a link greets a robot with: GGET, answered in any mode by both dialects."""
@@ -44,3 +47,14 @@ def identify(raw: bytes) -> Dialect | None:
 def mismatch_message(url: str, master: Dialect, robot: Dialect) -> str:
     """The one line that says a master of ``master`` faces a robot of ``robot``, and the fix."""
     return f"robot at {url} speaks the {robot.name} dialect; {master.switch_hint(robot)}"
+
+
+def greeting_fault(raw: bytes, events: list[codec.MasterEvent | codec.Sentinel],
+                    config: LinkConfig) -> Transient:
+    """Why a greeting failed, in the words an exchange's fault would use."""
+    if not raw:
+        return Transient("no-echo", f"no echo within {config.echo_timeout_s:.3f} s")
+    for ev in events:
+        if isinstance(ev, codec.Fault):
+            return Transient(ev.reason, ev.detail)
+    return Transient("no-reply", f"GGET: {len(raw) - 1} bytes after the echo")

@@ -26,6 +26,20 @@ MODE_OF: dict[str, tuple[str, bool]] = {
 }
 """What an A command sets: (mode, value)."""
 
+SHOWN_AFTER: dict[str, tuple[tuple[Status, bool], ...]] = {
+    "L": ((Status.LOGON, True),),
+    "F": ((Status.LOGON, False),),
+    "M": ((Status.LOGON, True), (Status.MANUAL, True)),
+    "A": ((Status.LOGON, True), (Status.MANUAL, False)),
+    "H": ((Status.LOGON, True), (Status.HOLD, True)),
+    "S": ((Status.LOGON, True), (Status.HOLD, False)),
+    "C": ((Status.LOGON, True),),
+    **{str(d): ((Status.LOGON, True), (Status.MANUAL, True)) for d in range(1, 9)},
+}
+"""What the status word shows after an A command the robot carried out (flag, set?). In a
+dialect without confirmation the robot answers nothing, so the master reads the status to
+tell a refusal (e.g. MANUAL before LOGON) as CAN would."""
+
 RESTORE: dict[tuple[str, bool], str] = {
     ("logon", True): "L", ("logon", False): "F",
     ("manual", True): "M", ("manual", False): "A",
@@ -77,3 +91,4 @@ class Intent:
             if wanted is not None and bool(status & FLAG_OF[mode]) != wanted:
                 out.append(RESTORE[(mode, wanted)])
         return out
+

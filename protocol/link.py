@@ -21,7 +21,7 @@ from protocol import codec, hello, wire
 from protocol.delivery import Ledger, LinkStats, Transient, deliver, reconcile, refusal
 from protocol.dialect import dialect_named
 from protocol.errors import DialectMismatch, LinkFault, NotSupported
-from protocol.intent import Intent, forged_codes
+from protocol.intent import SHOWN_AFTER, Intent, forged_codes
 from protocol.packets import (
     PoseReply,
     Query,
@@ -35,26 +35,11 @@ from protocol.packets import (
 from protocol.port import PORT_ERRORS, LinkConfig, Port, RobotStatus, open_port
 from protocol.translate import poses_from_truth, report_from_reply, to_packet
 from robot import commands as c
-from robot.status import PoseReport, Status
+from robot.status import PoseReport
 
 Pose = tuple[float, float, float]
 
 __all__ = ["LinkConfig", "LinkStats", "MasterLink", "RobotStatus"]
-
-_AFTER_A: dict[str, tuple[tuple[Status, bool], ...]] = {
-    "L": ((Status.LOGON, True),),
-    "F": ((Status.LOGON, False),),
-    "M": ((Status.LOGON, True), (Status.MANUAL, True)),
-    "A": ((Status.LOGON, True), (Status.MANUAL, False)),
-    "H": ((Status.LOGON, True), (Status.HOLD, True)),
-    "S": ((Status.LOGON, True), (Status.HOLD, False)),
-    "C": ((Status.LOGON, True),),
-    **{str(d): ((Status.LOGON, True), (Status.MANUAL, True)) for d in range(1, 9)},
-}
-"""What the status word shows after an A command the robot carried out (flag, set?). In a
-dialect without confirmation the robot answers nothing, so the master reads the status to
-tell a refusal (e.g. MANUAL before LOGON) as CAN would."""
-
 
 class MasterLink:
     """The master's end of the line to one robot.
@@ -340,7 +325,7 @@ class MasterLink:
                 heard.append(spoken.name)
                 if len(heard) >= 2:
                     break
-            last = _greeting_fault(raw, events, self.config)
+            last = hello.greeting_fault(raw, events, self.config)
             self.stats.fault(last.reason)
             self._resync(_name(request))
         if heard:
@@ -470,7 +455,7 @@ class MasterLink:
     def _confirm_by_status(self, what: str, code: str) -> None:
         """After an A command the robot acted on at once: read the status (twice if it does not
         show the effect) and raise the refusal if it still does not."""
-        wanted = _AFTER_A[code]
+        wanted = SHOWN_AFTER[code]
         for _ in range(2):
             state = self._status_once()
             if all(bool(state.status & flag) == on for flag, on in wanted):
@@ -493,17 +478,6 @@ class MasterLink:
     def known(self) -> RobotStatus | None:
         """The last status word (and room) the link read or inferred."""
         return self.ledger.known
-
-
-def _greeting_fault(raw: bytes, events: list[codec.MasterEvent | codec.Sentinel],
-                    config: LinkConfig) -> Transient:
-    """Why a greeting failed, in the words an exchange's fault would use."""
-    if not raw:
-        return Transient("no-echo", f"no echo within {config.echo_timeout_s:.3f} s")
-    for ev in events:
-        if isinstance(ev, codec.Fault):
-            return Transient(ev.reason, ev.detail)
-    return Transient("no-reply", f"GGET: {len(raw) - 1} bytes after the echo")
 
 
 def _name(request: Request) -> str:
