@@ -61,10 +61,10 @@ class Listener:
             except OSError:
                 return
             self._open.append(conn)
-            if self.reply:
-                conn.sendall(self.reply)
-            conn.settimeout(0.1)
-            try:
+            try:  # close() may close conn at any point of this: that ends it too
+                if self.reply:
+                    conn.sendall(self.reply)
+                conn.settimeout(0.1)
                 while chunk := conn.recv(65536):
                     self.received += chunk
             except OSError:
