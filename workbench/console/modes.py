@@ -46,9 +46,7 @@ class ModeSwitching:
     _saved: Saved | None
     _flags: dict[int, int]
     _placed: set[int]
-
-    def _end_program(self, prog: RunningProgram, how: str) -> None:
-        raise NotImplementedError
+    _end_program: Callable[[RunningProgram, str], None]  # Engine's: say how a program ended
 
     def _enter_simulation(self) -> Outcome:
         if self.mode != EXECUTION:
