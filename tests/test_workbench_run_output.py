@@ -124,21 +124,24 @@ def test_progress_says_where_each_robot_is_and_what_it_does():
 
 
 def test_a_paced_clock_that_falls_behind_jumps_to_the_wall_clock():
-    import time
-
     session = make_session(["1=sim"], profile="ideal", seed=0, realtime=True)
+    wall = [100.0]  # the wall clock the session follows, s: moved by its sleeps and the work
+
+    def sleep(delay_s: float) -> None:
+        wall[0] += delay_s
 
     def slow_step(s: object) -> None:  # a step whose work takes five periods
-        time.sleep(5 * session.period_s)
+        wall[0] += 5 * session.period_s
 
+    session.clock, session.sleep = (lambda: wall[0]), sleep
     session.step_hooks.append(slow_step)
     session.resync_clock()
-    start = time.monotonic()
+    start = wall[0]
     for _ in range(10):
         session.step()
-        behind_s = (time.monotonic() - start) - session.now_s
+        behind_s = (wall[0] - start) - session.now_s
         # at most the step just taken (its work) and a period of rounding behind
-        assert behind_s < 6 * session.period_s + 0.05, behind_s
+        assert behind_s < 6 * session.period_s + 1e-9, behind_s
     # not 10 periods but the wall's time (the last step's work comes after its clock)
     assert session.now_s >= 9 * 5 * session.period_s - 1e-9
     assert session.handles[1].robot.time_s == pytest.approx(session.now_s, abs=0.011)

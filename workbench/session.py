@@ -57,13 +57,18 @@ class Session:
     port); otherwise simulated time runs as fast as the machine allows. A paced clock is
     honest: when the work of a step (or a blocking exchange with a robot on a port) took
     longer than the step, the clock jumps to the wall clock's time rather than falling behind
-    it for good. ``log`` keeps the newest :data:`LOG_KEPT` lines.
+    it for good. ``log`` keeps the newest :data:`LOG_KEPT` lines. ``clock`` (seconds, only
+    differences matter) and ``sleep`` are the wall clock a paced session follows.
     """
 
     def __init__(self, handles: dict[int, RobotHandle], *, period_s: float = 0.01,
                  realtime: bool = False, max_s: float = 3600.0, layout: Any = None,
-                 factory: Callable[[int], RobotHandle] | None = None) -> None:
+                 factory: Callable[[int], RobotHandle] | None = None,
+                 clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
         self.handles = dict(handles)
+        self.clock = clock
+        self.sleep = sleep
         self.factory = factory  # makes a robot a command names that is not yet in the session
         self.layout = layout  # a workbench.layout Layout, or None for open floor
         self.period_s = period_s
@@ -73,7 +78,7 @@ class Session:
         self.log: deque[LogEntry] = deque(maxlen=LOG_KEPT)
         self.listeners: list[Listener] = []
         self.step_hooks: list[StepHook] = []  # called after every step (e.g. a recorder)
-        self._wall0 = time.monotonic()
+        self._wall0 = clock()
 
     # ------------------------------------------------------------------ log
 
@@ -91,9 +96,9 @@ class Session:
         """Advance the clock by one period and let every robot catch up."""
         self.now_s += self.period_s
         if self.realtime:
-            delay = self._wall0 + self.now_s - time.monotonic()
+            delay = self._wall0 + self.now_s - self.clock()
             if delay > 0:
-                time.sleep(delay)
+                self.sleep(delay)
             elif delay < -self.period_s:  # behind the wall clock: catch up at once
                 self.now_s += self.period_s * math.floor(-delay / self.period_s)
         if self.now_s > self.max_s + 1e-9:
@@ -109,7 +114,7 @@ class Session:
         """Re-anchor realtime pacing so that ``now_s`` is the present wall-clock instant: after
         a pause (the console's SIMULATION mode freezes the real session), or for a session that
         starts at a later ``now_s``. Without it a paced session would rush to catch up."""
-        self._wall0 = time.monotonic() - self.now_s
+        self._wall0 = self.clock() - self.now_s
 
     def wait_idle(self, robot_ids: Iterable[int] | None = None) -> None:
         """Advance time until the given robots (default: all) are idle."""
