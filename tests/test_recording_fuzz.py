@@ -95,46 +95,29 @@ def test_every_damaged_recording_gives_a_summary_or_one_clean_line(campaign):
     assert read and refused  # the damage is of both kinds: some harmless, some fatal
 
 
-def cli(args: list[str], capsys: pytest.CaptureFixture[str],
-        monkeypatch: pytest.MonkeyPatch) -> tuple[int, str, str]:
-    """Run ``workbench ARGS`` in this process through its entry point: (exit code, stdout,
-    stderr)."""
-    from workbench.cli import main
-
-    monkeypatch.setattr("sys.argv", ["workbench", *args])
-    capsys.readouterr()
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_a_file_that_crashes_rerun_s_decoder_is_one_line_from_the_cli(campaign, capsys,
-                                                                      monkeypatch):
+def test_a_file_that_crashes_rerun_s_decoder_is_one_line_from_the_cli(campaign, workbench_cli):
     """Some damage makes rerun's decoder panic (abort the process): only its child dies."""
     _, outcomes = campaign
     crashed = [o for o in outcomes if "crashed" in (o.error or "")]
     if not crashed:
         pytest.skip("this rerun's decoder survives every file of the campaign")
-    code, out, err = cli(["replay", str(crashed[0].file)], capsys, monkeypatch)
+    done = workbench_cli("replay", str(crashed[0].file))
+    code, out, err = done.returncode, done.stdout, done.stderr
     assert code == 1 and out == ""
     assert err.splitlines() == [f"workbench: error: {crashed[0].error}"]
     assert "rerun's decoder crashed on it: " in err
 
 
 @pytest.mark.parametrize("csv", [False, True])
-def test_replay_of_damaged_files_exits_0_or_1_with_one_line(campaign, tmp_path, capsys,
-                                                            monkeypatch, csv):
+def test_replay_of_damaged_files_exits_0_or_1_with_one_line(campaign, tmp_path, workbench_cli,
+                                                            csv):
     _, outcomes = campaign
     picked = [o for o in outcomes if o.ok][csv:csv + 1] + \
         [o for o in outcomes if not o.ok][csv:csv + 1]
     for o in picked:
         out = tmp_path / f"{o.file.stem}.csv"
-        code, stdout, err = cli(["replay", str(o.file), *(["--csv", str(out)] if csv else [])],
-                                capsys, monkeypatch)
+        done = workbench_cli("replay", str(o.file), *(["--csv", str(out)] if csv else []))
+        code, stdout, err = done.returncode, done.stdout, done.stderr
         errors = [ln for ln in err.splitlines() if not ln.startswith("workbench: warning:")]
         if o.ok:
             assert code == 0 and errors == [], err
@@ -144,8 +127,7 @@ def test_replay_of_damaged_files_exits_0_or_1_with_one_line(campaign, tmp_path, 
             assert not out.exists()
 
 
-def test_view_screenshot_refuses_a_damaged_file_at_once(campaign, tmp_path, capsys,
-                                                       monkeypatch):
+def test_view_screenshot_refuses_a_damaged_file_at_once(campaign, tmp_path, workbench_cli):
     """The check runs before any viewer starts: no abort, no 90 s wait."""
     files, _ = campaign
     checked = isolated.run("check", files[:20], budget_s=BUDGET_S)
@@ -153,8 +135,8 @@ def test_view_screenshot_refuses_a_damaged_file_at_once(campaign, tmp_path, caps
     assert refused
     for o in refused:
         png = tmp_path / f"{o.file.stem}.png"
-        code, _, err = cli(["view", str(o.file), "--screenshot", str(png)], capsys,
-                           monkeypatch)
+        done = workbench_cli("view", str(o.file), "--screenshot", str(png))
+        code, _, err = done.returncode, done.stdout, done.stderr
         assert code == 1 and err.splitlines() == [f"workbench: error: {o.error}"]
         assert not png.exists()
 

@@ -24,22 +24,6 @@ SQUARE = ROOT / "examples" / "square.rob"
 ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
 
 
-def cli(args: list[str], capsys: pytest.CaptureFixture[str],
-        monkeypatch: pytest.MonkeyPatch) -> tuple[int, str, str]:
-    """``workbench ARGS`` in this process, through its entry point: (exit code, out, err)."""
-    from workbench.cli import main
-
-    monkeypatch.setattr("sys.argv", ["workbench", *args])
-    capsys.readouterr()
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 class Listener:
     """A TCP server on 127.0.0.1 that is not a viewer: it accepts, reads and keeps quiet
     (``reply`` bytes are written back first when given, as a web server would)."""
@@ -91,12 +75,11 @@ def test_a_port_taken_by_something_else_is_refused_within_seconds(reply):
         server.close()
 
 
-def test_run_connect_to_a_foreign_listener_sends_it_nothing_of_the_session(capsys,
-                                                                           monkeypatch):
+def test_run_connect_to_a_foreign_listener_sends_it_nothing_of_the_session(workbench_cli):
     server = Listener()
     try:
-        code, _, err = cli(["run", str(SQUARE), "--connect-url", str(server.port)], capsys,
-                           monkeypatch)
+        done = workbench_cli("run", str(SQUARE), "--connect-url", str(server.port))
+        code, _, err = done.returncode, done.stdout, done.stderr
     finally:
         server.close()
     assert code == 1
@@ -132,10 +115,11 @@ def test_a_real_viewer_answers_the_probe(tmp_path):
     ("ftp://host:21", "scheme 'ftp' is not rerun+http"),
     ("rerun+http://:9876/proxy", "no host"),
 ])
-def test_a_malformed_connect_url_is_one_line(url, words, capsys, monkeypatch):
+def test_a_malformed_connect_url_is_one_line(url, words, workbench_cli):
     with pytest.raises(RecordingError, match=re.escape(words)):
         grpc_address(url)
-    code, _, err = cli(["run", str(SQUARE), "--connect-url", url], capsys, monkeypatch)
+    done = workbench_cli("run", str(SQUARE), "--connect-url", url)
+    code, _, err = done.returncode, done.stdout, done.stderr
     assert code == 1 and len(err.splitlines()) == 1 and words in err, err
 
 
@@ -150,23 +134,26 @@ def test_connect_urls_are_completed_to_the_proxy_form(given, full):
     assert connect_url(given) == full
 
 
-def test_a_file_name_that_looks_like_an_option_stays_a_file_name(tmp_path, capsys,
+def test_a_file_name_that_looks_like_an_option_stays_a_file_name(tmp_path, workbench_cli,
                                                                  monkeypatch):
     monkeypatch.chdir(tmp_path)
     name = "--save=pwn.rrd"
     (tmp_path / name).write_bytes(b"RRF2" + bytes(40))  # a damaged recording of that name
-    code, _, err = cli(["view", f"./{name}", "--screenshot", "s.png"], capsys, monkeypatch)
+    done = workbench_cli("view", f"./{name}", "--screenshot", "s.png")
+    code, _, err = done.returncode, done.stdout, done.stderr
     assert code == 1 and f"{name}: not a readable Rerun recording" in err
     assert not (tmp_path / "pwn.rrd").exists()
-    code, _, err = cli(["replay", f"./{name}"], capsys, monkeypatch)
+    done = workbench_cli("replay", f"./{name}")
+    code, _, err = done.returncode, done.stdout, done.stderr
     assert code == 1 and not (tmp_path / "pwn.rrd").exists()
 
 
 @pytest.mark.parametrize("command", [["replay"], ["view", "--screenshot", "x.png"], ["view"]])
-def test_a_device_is_refused_at_once_without_reading_it(command, tmp_path, capsys,
+def test_a_device_is_refused_at_once_without_reading_it(command, tmp_path, workbench_cli,
                                                         monkeypatch):
     monkeypatch.chdir(tmp_path)
-    code, _, err = cli([command[0], "/dev/zero", *command[1:]], capsys, monkeypatch)
+    done = workbench_cli(command[0], "/dev/zero", *command[1:])
+    code, _, err = done.returncode, done.stdout, done.stderr
     assert code == 1
     assert err.splitlines() == ["workbench: error: /dev/zero: not a regular file (a device, "
                                 "pipe or socket); a recording is read only from a regular file"]
