@@ -156,6 +156,12 @@ class WorkerPool(ProcessPoolExecutor):
         for process in processes:
             with contextlib.suppress(OSError, AttributeError, ValueError, AssertionError):
                 process.join(timeout=5.0)
+        # Wait for the pool's manager thread to close its wake-up pipe now: left running, it
+        # may close the pipe while the interpreter's exit hook writes to it (CPython 3.11:
+        # "OSError: Bad file descriptor" in threading._shutdown after a Ctrl-C).
+        manager = getattr(self, "_executor_manager_thread", None)
+        if manager is not None:
+            manager.join(timeout=5.0)
 
 
 def make_pool(workers: int | None = None) -> WorkerPool:
