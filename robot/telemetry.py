@@ -1,12 +1,15 @@
 """Per-tick telemetry in columns: numpy arrays, not a Python object per tick. (Which ticks
 are kept is the robot's choice: ``robot.sim`` keeps one a second while a robot rests.)
 
-Rows are staged in one flat list of floats and packed into float64 blocks of
-``BLOCK_ROWS`` rows; :meth:`Telemetry.columns` gives a dict of 1-D arrays by column name.
+Each row is packed at once into the bytes of ``WIDTH`` float64 values (``struct``, about 0.15
+us a row, against 0.9 us for a list of floats turned into an array later), staged in one
+``bytearray`` and sealed into float64 blocks of ``BLOCK_ROWS`` rows; :meth:`Telemetry.columns`
+gives a dict of 1-D arrays by column name.
 """
 
 from __future__ import annotations
 
+import struct
 from collections import deque
 from typing import TYPE_CHECKING
 
@@ -38,6 +41,9 @@ Angles are not wrapped (they are continuous over the run)."""
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
 WIDTH = len(COLUMNS)
 BLOCK_ROWS = 4096
+ROW = struct.Struct(f"={WIDTH}d")
+"""One row as bytes: ``WIDTH`` native float64 values, the memory layout of a numpy row."""
+BLOCK_BYTES = BLOCK_ROWS * ROW.size
 CONTACTS_KEPT = 1000
 """Contacts a telemetry keeps (the newest; :attr:`Telemetry.contact_count` counts them all)."""
 
@@ -46,14 +52,14 @@ class Telemetry:
     """A growing table with the columns of :data:`COLUMNS`.
 
     Full blocks of ``BLOCK_ROWS`` rows are sealed as float64 arrays; the rows after the last
-    full block stay staged in a list. Reading rows from ``start`` on copies only the blocks
+    full block stay staged as packed bytes. Reading rows from ``start`` on copies only the blocks
     that hold them, so a recorder that reads the new rows every few hundred ticks costs time
     in proportion to what is new, not to the whole session.
     """
 
     def __init__(self) -> None:
         self._sealed: list[np.ndarray] = []
-        self._staged: list[float] = []
+        self._staged = bytearray()
         self._rows = 0
         self._released = 0  # rows at the start whose blocks were let go (release)
         self.contacts: deque[Contact] = deque(maxlen=CONTACTS_KEPT)
@@ -74,12 +80,13 @@ class Telemetry:
         return list(self.contacts)[-min(new, len(self.contacts)):]
 
     def append(self, row: tuple[float, ...]) -> None:
-        """Add one row (a tuple of ``WIDTH`` floats in column order)."""
-        self._staged.extend(row)
+        """Add one row (a tuple of ``WIDTH`` numbers in column order: floats, or ints and
+        bools, which are stored as their float64 values)."""
+        self._staged += _pack(*row)
         self._rows += 1
-        if len(self._staged) >= BLOCK_ROWS * WIDTH:
-            self._sealed.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
-            self._staged = []
+        if len(self._staged) >= BLOCK_BYTES:
+            self._sealed.append(_unpack(self._staged))
+            self._staged = bytearray()
 
     def __len__(self) -> int:
         return self._rows
@@ -92,7 +99,7 @@ class Telemetry:
         first_block = min(start // BLOCK_ROWS, len(self._sealed))
         parts = self._sealed[first_block:]
         if self._staged:
-            parts.append(np.array(self._staged, dtype=np.float64).reshape(-1, WIDTH))
+            parts.append(_unpack(self._staged))
         if not parts:
             return np.empty((0, WIDTH))
         return np.concatenate(parts)[start - first_block * BLOCK_ROWS:]
@@ -119,9 +126,17 @@ class Telemetry:
         """An independent copy."""
         other = Telemetry()
         other._sealed = list(self._sealed)  # sealed blocks are never written again
-        other._staged = list(self._staged)
+        other._staged = bytearray(self._staged)
         other._rows = self._rows
         other._released = self._released
         other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
         other.contact_count = self.contact_count
         return other
+
+
+_pack = ROW.pack
+
+
+def _unpack(staged: bytearray) -> np.ndarray:
+    """Packed rows as a new (n, WIDTH) float64 array (a copy: the bytes go on growing)."""
+    return np.frombuffer(bytes(staged), dtype=np.float64).reshape(-1, WIDTH)

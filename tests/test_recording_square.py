@@ -241,3 +241,19 @@ def test_the_layout_view_shows_each_trail_whole_up_to_the_cursor(square):
     assert "sim_time" in timelines
     for r in ranges:  # from the start (no boundary) to the cursor (offset 0)
         assert r["range"]["start"] is None and r["range"]["end"] == 0
+
+
+def test_the_square_holds_the_rows_and_values_it_held_before_the_lean_recording(square):
+    """The recording's content (rows, times, values to float32, text) per entity and column,
+    against a digest of the same session recorded by the code before the per-tick costs were
+    cut (tests/data/recording_square_content.json, made with tests/recording_content.py)."""
+    import json
+
+    from tests.recording_content import content_digest
+
+    path, _ = square
+    before = json.loads((ROOT / "tests" / "data" / "recording_square_content.json").read_text())
+    now = content_digest(path)
+    changed = {k: (before.get(k), now.get(k)) for k in sorted(set(before) | set(now))
+               if before.get(k) != now.get(k)}
+    assert not changed, f"entity columns that changed (before, now): {changed}"
