@@ -318,10 +318,11 @@ def send_text(rec: Any, entity: str, idx: list[Any], text: Sequence[str],
         text=list(text), level=list(level)))
 
 
-def log_strips(rec: Any, entity: str, strips: list[np.ndarray], sim_s: float,
+def log_strips(rec: Any, entity: str, strips: list[np.ndarray] | np.ndarray, sim_s: float,
                wall_s: float | None, points: np.ndarray | None = None,
                labels: list[str] | None = None) -> None:
-    """Replace an entity's line strips (and points) at one time: a trail or the paths."""
+    """Replace an entity's line strips (and points) at one time: a trail or the paths.
+    ``strips``: a list of (k, 2) arrays, or one (n, k, 2) array of strips of one length."""
     import rerun as rr
 
     set_time(rec, sim_s, wall_s)

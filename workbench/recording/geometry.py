@@ -188,9 +188,11 @@ class PathTracker:
         self._point = (ex, ey)
         return True
 
-    def strips_cm(self) -> list[np.ndarray]:
-        """Each line as a (2, 2) array in cm."""
-        return [np.array([ln.start_mm, ln.end_mm]) / MM_PER_CM for ln in self.lines]
+    def strips_cm(self) -> np.ndarray:
+        """Every line, (n, 2, 2) cm: its start and its end (one array, which rerun takes
+        whole; a list of n small arrays it converts one by one, 25 us each)."""
+        return np.array([(ln.start_mm, ln.end_mm) for ln in self.lines],
+                        dtype=np.float64).reshape(-1, 2, 2) / MM_PER_CM
 
     def ends_cm(self) -> np.ndarray:
         """Exit and rest points, (n, 2) cm."""

@@ -251,9 +251,9 @@ class RobotStreams:
         """The reference paths, when one was added since the last call."""
         if not self.paths_dirty:
             return
-        for strip in self.paths.strips_cm():
-            self.seen.add(strip)
-        ent.log_strips(rec, ent.robot_entity(self.robot_id, "path"), self.paths.strips_cm(),
+        strips = self.paths.strips_cm()
+        self.seen.add(strips)
+        ent.log_strips(rec, ent.robot_entity(self.robot_id, "path"), strips,
                        self.paths_time_s, wall_s, points=self.paths.ends_cm())
         self.paths_dirty = False
 
