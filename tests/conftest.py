@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import os
+import signal
 import subprocess
 import sys
 import warnings
@@ -16,6 +17,13 @@ import pytest
 from hypothesis import settings
 
 os.environ.setdefault("RERUN_ANALYTICS", "false")
+
+# A suite started in the background of a script without job control (`pytest ... &` in sh)
+# inherits SIGINT ignored, and so would every child it starts: the tests that press Ctrl-C on a
+# workbench would see it ignored. Python installs its KeyboardInterrupt handler at start-up only
+# where SIGINT is not ignored, so give the suite's processes the handler a terminal would.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 # Property tests draw the same examples on every run and machine (CI, xdist workers, a
 # laptop): a failure seen once is seen again. HYPOTHESIS_PROFILE=explore draws fresh ones.

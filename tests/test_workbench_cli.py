@@ -78,8 +78,11 @@ def test_flags_show_no_value_placeholder_in_the_help():
 
 def test_shell_completion_completes_commands_and_options():
     cli._register()
-    script = CliRunner().invoke(cli.app, ["--show-completion", "bash"])
-    assert script.exit_code == 0 and "_WORKBENCH_COMPLETE" in script.output
+    # The script a shell sources, asked for by name: `--show-completion` would ask shellingham
+    # which shell is the parent, which a suite started outside a shell cannot answer.
+    script = CliRunner().invoke(cli.app, [], env={"_WORKBENCH_COMPLETE": "source_bash"},
+                                prog_name="workbench")
+    assert script.exit_code == 0 and "_WORKBENCH_COMPLETE=complete_bash" in script.output
     env = {**os.environ, "_WORKBENCH_COMPLETE": "complete_bash", "COMP_CWORD": "1",
            "COMP_WORDS": "workbench ru"}
     done = subprocess.run([sys.executable, "-m", "workbench"], env=env, capture_output=True,
