@@ -5,6 +5,7 @@ objective; and the fit's ways of scoring and searching agree."""
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -172,3 +173,12 @@ def test_the_fit_is_the_same_on_the_scalar_and_the_batch_engine():
     assert set(a) == set(b) and all(a[p] == pytest.approx(b[p], rel=1e-9, abs=1e-15) for p in a)
     assert b_value == pytest.approx(s_value, rel=1e-9)
     assert a["scale_error"] != 0.0  # it fitted something
+
+
+def test_the_old_module_entry_point_names_the_command_that_replaced_it(monkeypatch):
+    import runpy
+
+    monkeypatch.delitem(sys.modules, "trials.calibrate", raising=False)  # run it as `-m` would
+    with pytest.raises(SystemExit) as ended:
+        runpy.run_module("trials.calibrate", run_name="__main__")
+    assert "workbench profile fit" in str(ended.value.code)

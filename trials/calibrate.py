@@ -493,3 +493,7 @@ def fit_table(seeds: Sequence[int], n: int, command: str,
     if held_out:
         lines.append(f"held_out_seeds = [{', '.join(str(s) for s in held_out)}]")
     return "\n".join(lines)
+
+
+if __name__ == "__main__":  # the entry point of earlier releases says where it went
+    raise SystemExit("`python -m trials.calibrate` is now `workbench profile fit` (see --help)")
