@@ -276,14 +276,18 @@ def cast_beam(
     t_all = np.full((r, n_all), np.inf)
     if n_seg:
         # Ray p + t d meets segment a + u e at t = (w x e)/(d x e), u = (w x d)/(d x e),
-        # where w x d = d x p - d x a. 0 <= u <= 1 iff num (num - den) <= 0. Parallel rays
-        # (den == 0) are not divided and keep t = inf.
+        # where w x d = d x p - d x a. Parallel rays (|den| <= 1e-290: within 1e-290 rad of
+        # the line, where a division would overflow) are not divided and keep t = inf. u is
+        # divided out, not tested as num (num - den) <= 0: for a ray within about 1e-150 rad
+        # of a segment's line that product underflows to 0, and a segment behind the sensor
+        # read as a hit at t = -0.0.
         den = prod[:r, :n_seg]
         t_seg = t_all[:, :n_seg]
-        np.divide(prod[r, :n_seg], den, out=t_seg, where=den != 0.0)
-        num = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
-        num *= num - den
-        np.putmask(t_seg, num > 0.0, np.inf)
+        nonzero = np.abs(den) > 1e-290
+        np.divide(prod[r, :n_seg], den, out=t_seg, where=nonzero)
+        u = v[:r, 3:4] - prod[:r, n_seg : 2 * n_seg]
+        np.divide(u, den, out=u, where=nonzero)
+        np.putmask(t_seg, (u < 0.0) | (u > 1.0), np.inf)
     if n_all > n_seg:
         # b = d . (p - c), c0 = |p - c|^2 - r^2, entry at t = -b - sqrt(b^2 - c0); a miss
         # (b^2 < c0) takes sqrt(inf) and so t = -inf.

@@ -235,3 +235,14 @@ def test_cast_beam_matches_per_ray_reference(segs, circles, x, y, h, n) -> None:
     else:
         assert got == pytest.approx(want, rel=1e-6, abs=1e-6)
         assert math.hypot(ex - x, ey - y) == pytest.approx(got, rel=1e-6, abs=1e-6)
+
+
+@pytest.mark.parametrize("heading_rad", [1e-237, -1e-200, 5e-324, 1e-160])
+def test_a_ray_all_but_along_a_segment_s_line_sees_it_only_where_it_crosses(heading_rad) -> None:
+    # The ray from the origin meets the line y = 0 only at the sensor, outside both
+    # segments: behind it (x in [-1000, -500]) and ahead of it (x in [500, 1000]).
+    for seg in ((-1000.0, 0.0, -500.0, 0.0), (500.0, 0.0, 1000.0, 0.0)):
+        obs = Obstacles.from_shapes(segments=[seg])
+        assert cast_beam(obs, 0.0, 0.0, heading_rad, 0.0, 3000.0, 1)[0] == math.inf, seg
+    wall = Obstacles.from_shapes(segments=[(800.0, -100.0, 800.0, 100.0)])
+    assert cast_beam(wall, 0.0, 0.0, heading_rad, 0.0, 3000.0, 1)[0] == pytest.approx(800.0)
