@@ -24,8 +24,11 @@ from robot.lockstep.arith import py_min
 from robot.lockstep.params import Fleet
 from robot.plant import WEAR_LIMIT
 
-SLIP_BLOCK = 256
-"""Half-normals read ahead per robot with random slips."""
+SLIP_BLOCK = 512
+"""Half-normals read ahead per robot with random slips (a multiple of 4: see
+:class:`_SlipNoise`)."""
+_REFILL_CHUNK = 2048
+"""Robots whose blocks are drawn into one scratch array at a time (bounds its memory)."""
 
 
 def initial_draws(rngs: Sequence[np.random.Generator]) -> np.ndarray:
@@ -104,7 +107,7 @@ class BatchPlant:
             accel = np.where(braking, -accel, accel)
         slip = accel * self._per_accel
         if len(self._noise.rows):
-            slipping = self._slips & (pulses != 0.0).any(axis=0)
+            slipping = self._slips & ((pulses[0] != 0.0) | (pulses[1] != 0.0))
             self._noise.add(slipping, accel, slip, self._accel_sigma, self._sigma)
         slipped = travel * (1.0 - np.minimum(slip, 1.0))  # min(slip, 1.0)'s value
         return slipped if self._all_slip else np.where(self._slips, slipped, travel)
@@ -139,7 +142,17 @@ class BatchPlant:
 
 
 class _SlipNoise:
-    """The half-normal draws of the random slips, read ahead from each robot's stream."""
+    """The half-normal draws of the random slips, read ahead from each robot's stream.
+
+    Each robot with random slips takes the same number of draws in every period it moves
+    (2 for the acceleration part, 2 for the per-period part), and
+    :data:`SLIP_BLOCK` is a multiple of every such count, so a robot's block runs out exactly
+    at its end: a refill draws a whole fresh block (numpy's Generator fills ``out`` with the
+    numbers it would draw one at a time), one call per robot in the period it runs out. The
+    blocks are stored draw-major (the k-th draws of all robots side by side), so that robots
+    that moved in the same periods, at the same place in their blocks, read neighbouring
+    memory. A period's draws are read in the scalar plant's order: left then right, the
+    acceleration part first."""
 
     def __init__(self, fleet: Fleet, rngs: Sequence[np.random.Generator]) -> None:
         accel = fleet.flags(lambda p: bool(p.errors.slip_accel_sigma_s2))
@@ -148,43 +161,120 @@ class _SlipNoise:
         self._rngs = [rngs[i] for i in self.rows.tolist()]
         self._accel = accel[self.rows]
         self._per_period = per_period[self.rows]
-        self._draws = 2 * self._accel.astype(np.int64) + 2 * self._per_period.astype(np.int64)
-        self._block = np.zeros((len(self.rows), SLIP_BLOCK))
-        self._next = np.full(len(self.rows), SLIP_BLOCK, np.int64)
+        both, only_accel = self._accel & self._per_period, self._accel & ~self._per_period
+        self._kinds = ("both" if both.all() else "accel" if only_accel.all()
+                       else "per_period" if not self._accel.any() else "mixed")
+        """What every noisy robot draws: ``both`` random slips, only the ``accel`` part,
+        only the ``per_period`` part, or ``mixed`` (each robot its own)."""
+        self._all_rows = len(self.rows) == fleet.which.shape[0]
+        count = len(self.rows)
+        self._block = np.zeros((SLIP_BLOCK, count))  # draw k of robot b at [k, b]: the
+        self._flat = self._block.reshape(-1)  # robots' k-th draws side by side in memory
+        self._ids = np.arange(count, dtype=np.int64)
+        self._used = np.full(count, SLIP_BLOCK, np.int64)  # draws used of each block
 
     def _refill(self, which: np.ndarray) -> None:
-        for b in which:
-            left = self._block[b, self._next[b]:]
-            fresh = np.abs(self._rngs[b].standard_normal(SLIP_BLOCK - len(left)))
-            self._block[b] = np.concatenate((left, fresh))
-            self._next[b] = 0
+        """Robots ``which`` (indexes into :attr:`rows`) have used their blocks up."""
+        rngs = self._rngs
+        for lo in range(0, len(which), _REFILL_CHUNK):
+            part = which[lo:lo + _REFILL_CHUNK]
+            fresh = np.empty((len(part), SLIP_BLOCK))
+            for k, b in enumerate(part.tolist()):
+                rngs[b].standard_normal(out=fresh[k])
+            np.abs(fresh, out=fresh)
+            if len(part) == len(self.rows):
+                self._block[:] = fresh.T
+            else:
+                self._block[:, part] = fresh.T
+        self._used[which] = 0
 
-    def _take(self, rows: np.ndarray) -> np.ndarray:
-        values = self._block[rows, self._next[rows]]
-        self._next[rows] += 1
-        return values
+    def _take(self, rows: np.ndarray, used: np.ndarray, count: int) -> list[np.ndarray]:
+        """The next ``count`` draws of robots ``rows``, of whose blocks ``used`` are used."""
+        flat, stride = self._flat, len(self.rows)
+        pos = used * stride + rows
+        out = [flat[pos + k * stride] for k in range(count)]
+        if len(rows) == stride:
+            self._used = used + count
+        else:
+            self._used[rows] = used + count
+        return out
 
     def add(self, slipping: np.ndarray, accel: np.ndarray, slip: np.ndarray,
             accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
         """Add the random slips of the robots ``slipping`` (N,) to ``slip`` (2, N, in
         place), from each wheel's acceleration ``accel`` (2, N)."""
-        on = slipping[self.rows]
-        rows = np.flatnonzero(on)
-        if not len(rows):
-            return
-        low = rows[self._next[rows] + self._draws[rows] > SLIP_BLOCK]
-        if len(low):
-            self._refill(low)
-        n = slipping.shape[0]
-        accel_sig = np.broadcast_to(accel_sigma, (n,))
-        sig = np.broadcast_to(sigma, (n,))
+        on = slipping[self.rows] if not self._all_rows else slipping
+        if np.count_nonzero(on) == len(self.rows):
+            rows = self._ids
+            spent = self._used == SLIP_BLOCK
+            if np.count_nonzero(spent):
+                self._refill(np.flatnonzero(spent))
+            used = self._used
+        else:
+            rows = np.flatnonzero(on)
+            if not len(rows):
+                return
+            used = self._used[rows]
+            spent = used == SLIP_BLOCK
+            if np.count_nonzero(spent):
+                self._refill(rows[spent])
+                used = self._used[rows]
+        if self._kinds == "both":
+            self._add_all(rows, used, accel, slip, accel_sigma, sigma)
+        elif self._kinds == "mixed":
+            self._add_mixed(rows, accel, slip, accel_sigma, sigma)
+        else:
+            self._add_one_kind(rows, used, accel, slip, accel_sigma, sigma)
+
+    def _robots(self, rows: np.ndarray) -> np.ndarray | slice:
+        """The fleet's robot indexes of noise rows ``rows``."""
+        return slice(None) if self._all_rows and len(rows) == len(self.rows) else self.rows[rows]
+
+    def _add_all(self, rows: np.ndarray, used: np.ndarray, accel: np.ndarray, slip: np.ndarray,
+                 accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
+        """Every noisy robot has both random slips: four draws each."""
+        r = self._robots(rows)
+        a_left, a_right, p_left, p_right = self._take(rows, used, 4)
+        accel_sig, sig = _at(accel_sigma, r), _at(sigma, r)
+        slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * a_left
+        slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * a_right
+        slip[0, r] = slip[0, r] + sig * p_left
+        slip[1, r] = slip[1, r] + sig * p_right
+
+    def _add_one_kind(self, rows: np.ndarray, used: np.ndarray, accel: np.ndarray,
+                      slip: np.ndarray, accel_sigma: np.ndarray | float,
+                      sigma: np.ndarray | float) -> None:
+        """Every noisy robot has one kind of random slip, the same kind: two draws each."""
+        r = self._robots(rows)
+        left, right = self._take(rows, used, 2)
+        if self._kinds == "accel":
+            accel_sig = _at(accel_sigma, r)
+            slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * left
+            slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * right
+        else:
+            sig = _at(sigma, r)
+            slip[0, r] = slip[0, r] + sig * left
+            slip[1, r] = slip[1, r] + sig * right
+
+    def _add_mixed(self, rows: np.ndarray, accel: np.ndarray, slip: np.ndarray, accel_sigma: np.ndarray | float,
+                   sigma: np.ndarray | float) -> None:
+        """Robots with either or both random slips: each kind under its mask."""
         a = rows[self._accel[rows]]
         if len(a):
             r = self.rows[a]
-            for side in (0, 1):  # left, then right: the scalar plant's order of draws
-                slip[side, r] = slip[side, r] + accel[side, r] * accel_sig[r] * self._take(a)
+            left, right = self._take(a, self._used[a], 2)
+            accel_sig = _at(accel_sigma, r)
+            slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * left
+            slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * right
         s = rows[self._per_period[rows]]
         if len(s):
             r = self.rows[s]
-            for side in (0, 1):
-                slip[side, r] = slip[side, r] + sig[r] * self._take(s)
+            left, right = self._take(s, self._used[s], 2)
+            sig = _at(sigma, r)
+            slip[0, r] = slip[0, r] + sig * left
+            slip[1, r] = slip[1, r] + sig * right
+
+
+def _at(value: np.ndarray | float, i: np.ndarray | slice) -> np.ndarray | float:
+    """A per-robot constant for robots ``i``."""
+    return value[i] if isinstance(value, np.ndarray) else value
