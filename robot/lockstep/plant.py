@@ -256,8 +256,8 @@ class _SlipNoise:
             slip[0, r] = slip[0, r] + sig * left
             slip[1, r] = slip[1, r] + sig * right
 
-    def _add_mixed(self, rows: np.ndarray, accel: np.ndarray, slip: np.ndarray, accel_sigma: np.ndarray | float,
-                   sigma: np.ndarray | float) -> None:
+    def _add_mixed(self, rows: np.ndarray, accel: np.ndarray, slip: np.ndarray,
+                   accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
         """Robots with either or both random slips: each kind under its mask."""
         a = rows[self._accel[rows]]
         if len(a):
