@@ -14,7 +14,7 @@ each, pooled; the held-out seeds :data:`HELD_OUT_SEEDS` are never run by the fit
 over the 24 cells of Table 2 of log(ours / paper)^2, ours being the mean absolute error beside
 the paper's mean and the sample standard deviation beside its sigma (trials/paper.py), plus
 OUT_WEIGHT times the squared excess of each cell's |log ratio| over log 1.8 (capped,
-:data:`OUT_CAP`). The paper's order of the maneuvers is not in it: the order is evidence.
+``trials.fitmodel``). The paper's order of the maneuvers is not in it: the order is evidence.
 Method: see :func:`fit` (per-run sensitivities on common random numbers, a linear model of
 every run's errors, multi-start Nelder-Mead on the model, then simulate-and-correct rounds).
 """
@@ -31,20 +31,20 @@ import numpy as np
 
 from robot.profile import ErrorModel, Measurement, RobotProfile
 from trials.batch import Job, make_pool, run_jobs
+from trials.fitmodel import MEASUREMENT_PARAMS as MEASUREMENT_PARAMS
+from trials.fitmodel import PARAMS as PARAMS
+from trials.fitmodel import SIGNED as SIGNED
+from trials.fitmodel import STEP as STEP
+from trials.fitmodel import LinearModel as LinearModel
+from trials.fitmodel import _values, log_score, search_many, search_one
+from trials.fitmodel import cell_objective as cell_objective
+from trials.fitmodel import cell_objectives as cell_objectives
 from trials.maneuvers import MANEUVER_NAMES
-from trials.neldermead import nelder_mead_many
-from trials.paper import PAPER_ORDER, PAPER_TABLE2, cells
+from trials.neldermead import nelder_mead as nelder_mead
+from trials.paper import PAPER_ORDER, cells
 from trials.plausible import BOUNDS
 from trials.stats import ERRORS, runs_frame, summarize
 from trials.wearplan import trial_driven
-
-PARAMS: tuple[str, ...] = ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma",
-                           "wear_per_m", "scale_error", "scale_sigma", "diameter_mismatch",
-                           "diameter_mismatch_sigma", "wheelbase_error_mm",
-                           "position_sigma_mm", "heading_sigma_deg")
-MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg")
-"""The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``)."""
-SIGNED = ("scale_error", "diameter_mismatch", "wheelbase_error_mm")
 
 DATA_SEEDS: tuple[int, ...] = (100, 101, 102, 103)
 """The trial seeds whose simulated runs the fit compares with Table 2."""
@@ -81,7 +81,7 @@ def evaluate(profile: RobotProfile, n: int = 30, seed: int = 0,
     frame = runs_frame([r for name in MANEUVER_NAMES for r in results[name]])
     summary = summarize(frame, MANEUVER_NAMES)
     logs = np.array([math.log(max(c["ours"], 1e-12) / c["paper"]) for c in cells(summary)])
-    return _log_score(logs), summary
+    return log_score(logs), summary
 
 
 def score(summary: dict[str, Any]) -> dict[str, int]:
@@ -94,50 +94,6 @@ def score(summary: dict[str, Any]) -> dict[str, int]:
     return {"x2": int(within(ratios, 2.0).sum()), "x1.25": int(within(ratios, 1.25).sum()),
             "order": sum(order_agrees(summary).values())}
 
-
-def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
-                log: Callable[[str], None]) -> tuple[np.ndarray, float]:
-    """A plain Nelder-Mead minimiser (no scipy in the project): returns (best x, f(best))."""
-    dim = len(x0)
-    simplex = [x0] + [x0 + step * np.eye(dim)[i] for i in range(dim)]
-    values = [f(x) for x in simplex]
-    for it in range(iters):
-        order = np.argsort(values)
-        simplex = [simplex[i] for i in order]
-        values = [values[i] for i in order]
-        if it % 10 == 0:
-            log(f"  iter {it}: best {values[0]:.4f}")
-        centroid = np.mean(simplex[:-1], axis=0)
-        worst = simplex[-1]
-        xr = centroid + (centroid - worst)
-        fr = f(xr)
-        if fr < values[0]:
-            xe = centroid + 2.0 * (centroid - worst)
-            fe = f(xe)
-            simplex[-1], values[-1] = (xe, fe) if fe < fr else (xr, fr)
-        elif fr < values[-2]:
-            simplex[-1], values[-1] = xr, fr
-        else:
-            xc = centroid + 0.5 * (worst - centroid)
-            fc = f(xc)
-            if fc < values[-1]:
-                simplex[-1], values[-1] = xc, fc
-            else:
-                best = simplex[0]
-                simplex = [best] + [best + 0.5 * (x - best) for x in simplex[1:]]
-                values = [values[0]] + [f(x) for x in simplex[1:]]
-    i = int(np.argmin(values))
-    return simplex[i], values[i]
-
-
-STEP: dict[str, float] = {
-    "slip_per_accel_s2": 2e-6, "slip_accel_sigma_s2": 2e-6, "slip_sigma": 1e-3,
-    "wear_per_m": 2e-7, "scale_error": 1e-3, "scale_sigma": 5e-4,
-    "diameter_mismatch": 1e-3,
-    "diameter_mismatch_sigma": 1e-4, "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.2,
-    "heading_sigma_deg": 0.1,
-}
-"""The value of each parameter at which its sensitivity is measured."""
 
 SHARED_DRAWS = ("slip_accel_sigma_s2", "slip_sigma")
 """The two random slips draw from one stream, in turn, in every period (robot.plant): with
@@ -184,22 +140,46 @@ def run_errors_of(profiles: Sequence[RobotProfile], n: int, seeds: Seeds,
     """:func:`run_errors` of several profiles, in one batch of runs (the lockstep kernel
     takes every profile's runs of a maneuver in one fleet)."""
     seeds = (seeds,) if isinstance(seeds, int) else tuple(seeds)
+    results = trial_runs(profiles, n, seeds, pool, engine)
+    return [errors_of(results, k, seeds) for k in range(len(profiles))]
+
+
+Runs = dict[str, list[Any]]
+"""RunResults by job label, as :func:`trial_runs` labels them."""
+
+
+def trial_runs(profiles: Sequence[RobotProfile], n: int, seeds: Sequence[int],
+               pool: ProcessPoolExecutor | None, engine: str = "auto") -> Runs:
+    """The runs of the trials of ``seeds`` on each of ``profiles`` (:func:`trial_jobs`), by
+    the label ``"k:seed:maneuver"`` (k: the profile's index)."""
     jobs = [job for k, profile in enumerate(profiles) for s in seeds
             for job in trial_jobs(profile, n, s, f"{k}:{s}:")]
-    results = run_jobs(jobs, pool=pool, engine=engine)
-    return [np.array([[(r.x_e_cm, r.y_e_cm, r.theta_e_deg) for s in seeds
-                       for r in results[f"{k}:{s}:{name}"]] for name in MANEUVER_NAMES])
-            for k in range(len(profiles))]
+    return run_jobs(jobs, pool=pool, engine=engine)
+
+
+def errors_of(results: Runs, k: int, seeds: Sequence[int]) -> np.ndarray:
+    """Profile ``k``'s per-run errors in ``results`` (the shape :func:`run_errors` gives)."""
+    return np.array([[(r.x_e_cm, r.y_e_cm, r.theta_e_deg) for s in seeds
+                      for r in results[f"{k}:{s}:{name}"]] for name in MANEUVER_NAMES])
+
+
+def summary_of(results: Runs, k: int, seed: int) -> dict[str, Any]:
+    """The summary :func:`evaluate` gives of profile ``k``'s trial of ``seed`` in
+    ``results`` (the same runs, so the same numbers)."""
+    frame = runs_frame([r for name in MANEUVER_NAMES for r in results[f"{k}:{seed}:{name}"]])
+    return summarize(frame, MANEUVER_NAMES)
 
 
 def sensitivities(profile: RobotProfile, n: int, seed: Seeds, pool: ProcessPoolExecutor | None,
-                  params: Sequence[str] = PARAMS, engine: str = "auto"
-                  ) -> tuple[np.ndarray, np.ndarray]:
+                  params: Sequence[str] = PARAMS, engine: str = "auto",
+                  memo: dict[Any, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(baseline, gradients): the per-run errors with every source off (whole pulses on), and
     for each parameter of ``params`` the change of every run's errors per unit of it,
     measured with that parameter alone at :data:`STEP` on the same seeds (common random
     numbers; the random slips see the draws they get together, :data:`SHARED_DRAWS`). Shapes
-    (4, n, 3) and (len(params), 4, n, 3)."""
+    (4, n, 3) and (len(params), 4, n, 3). ``memo`` (batch engine): per-run errors of trial
+    sets run before, by (profile, n, seeds); the sets not in it are run and added (a run
+    depends on nothing else, so they are the numbers running them again gives)."""
     off = all_off(profile)
     alone = []
     for p in params:
@@ -208,148 +188,15 @@ def sensitivities(profile: RobotProfile, n: int, seed: Seeds, pool: ProcessPoolE
         alone.append(with_values(off, {p: STEP[p], **partners}))
     if engine == "scalar":  # one trial set at a time, as the fit first ran
         base, *errors = [run_errors(p, n, seed, pool, engine) for p in [off, *alone]]
-    else:
-        base, *errors = run_errors_of([off, *alone], n, seed, pool, engine)
+    else:  # every trial set not in ``memo`` in one batch
+        memo = {} if memo is None else memo
+        seed_key = (seed,) if isinstance(seed, int) else tuple(seed)
+        keys = [(p, n, seed_key) for p in [off, *alone]]
+        todo = list(dict.fromkeys(key for key in keys if key not in memo))
+        memo.update(zip(todo, run_errors_of([key[0] for key in todo], n, seed, pool, engine),
+                        strict=True))
+        base, *errors = [memo[key] for key in keys]
     return base, np.array([(e - base) / STEP[p] for p, e in zip(params, errors, strict=True)])
-
-
-_PAPER = np.array([[[PAPER_TABLE2[m][e][k] for e in ERRORS] for m in MANEUVER_NAMES]
-                   for k in (0, 1)])  # (mean/std, maneuver, error)
-
-
-OUT_WEIGHT = 100.0
-"""Weight of the squared excess of |log(ours / paper)| over log(:data:`OUT_MARGIN`) per cell:
-a cell near or beyond the factor 2 of the requirement costs far more than the same log
-error shared out among cells that are well within it."""
-OUT_MARGIN = 1.8
-"""Cells count as safe within this factor (inside the required 2, so that the last digits
-cannot flip a cell out)."""
-OUT_CAP = 0.3
-"""The excess stops counting beyond this (a cell 2.4x off): a cell the error model cannot
-reach does not drag the others out with it."""
-
-
-def _log_score(logs: np.ndarray) -> float:
-    """sum of log(ours/paper)^2 plus OUT_WEIGHT times the squared excess over the margin."""
-    excess = np.clip(np.abs(logs) - math.log(OUT_MARGIN), 0.0, OUT_CAP)
-    return float((logs ** 2).sum() + OUT_WEIGHT * (excess ** 2).sum())
-
-
-def cell_objective(errors: np.ndarray) -> float:
-    """The fit's objective for per-run errors of shape (4, n, 3): sum of log(ours/paper)^2
-    over the 24 cells plus the penalty of cells near the factor 2 (module docstring; the
-    paper's order of the maneuvers is not in it)."""
-    mae = np.abs(errors).mean(axis=1)
-    std = errors.std(axis=1, ddof=1)
-    ours = np.stack((mae, std))
-    return _log_score(np.log(np.maximum(ours, 1e-12) / _PAPER))
-
-
-def cell_objectives(errors: np.ndarray) -> np.ndarray:
-    """:func:`cell_objective` of each of B sets of per-run errors, shape (B, 4, n, 3), bit
-    for bit what each set alone gives."""
-    return _objectives_by_run(np.ascontiguousarray(errors.transpose(2, 0, 1, 3)))
-
-
-_LOG_MARGIN = math.log(OUT_MARGIN)
-
-
-def _objectives_by_run(errors: np.ndarray) -> np.ndarray:
-    """:func:`cell_objectives` of errors laid out run first, (n, B, 4, 3): numpy's mean and
-    sample std written out (sums over the runs in run order, then a division, as numpy sums
-    along an outer axis), so that each value is what one set alone gives, bit for bit."""
-    n, count = errors.shape[0], errors.shape[1]
-    ours = np.empty((count, 2, *errors.shape[2:]))  # (B, mean |e| and std, 4, 3)
-    np.divide(np.add.reduce(np.abs(errors), axis=0), n, out=ours[:, 0])
-    dev = errors - np.add.reduce(errors, axis=0) / n
-    np.multiply(dev, dev, out=dev)
-    np.sqrt(np.add.reduce(dev, axis=0) / (n - 1), out=ours[:, 1])
-    logs = np.log(np.maximum(ours, 1e-12) / _PAPER).reshape(count, -1)
-    excess = np.minimum(np.maximum(np.abs(logs) - _LOG_MARGIN, 0.0), OUT_CAP)  # clip
-    np.multiply(logs, logs, out=logs)
-    np.multiply(excess, excess, out=excess)
-    return logs.sum(axis=1) + OUT_WEIGHT * excess.sum(axis=1)
-
-
-class LinearModel:
-    """The objective of the linear model of every run's errors, for many search points z
-    at once (:func:`fit`): errors = base + correction + sum_p value_p(z) * gradient_p.
-    Each point's value is what the model gives it alone (one BLAS product per point, the
-    one ``np.tensordot`` makes; with the gradients' columns in run-first order, which gives
-    every product the same bits), so a many-start search is the one-start search repeated."""
-
-    def __init__(self, base: np.ndarray, grads: np.ndarray, correction: np.ndarray,
-                 bounds: dict[str, tuple[float, float]], params: Sequence[str]) -> None:
-        self.base, self.grads, self.bounds, self.params = (base + correction, grads, bounds,
-                                                           params)
-        self._fixed = np.ascontiguousarray(self.base.transpose(1, 0, 2))[:, None]
-        n = base.shape[1]
-        self._grads = np.ascontiguousarray(grads.transpose(0, 2, 1, 3)).reshape(len(params),
-                                                                               -1)
-        self._shape = (n, base.shape[0], base.shape[2])
-        self._steps = np.array([STEP[p] for p in params])
-        self._signed = np.array([p in SIGNED for p in params])
-        self._low = np.array([bounds[p][0] for p in params])
-        self._high = np.array([bounds[p][1] for p in params])
-
-    def values(self, z: np.ndarray) -> np.ndarray:
-        """:func:`_values` of each row of ``z`` (k, P)."""
-        v = self._steps * z
-        v = np.where(self._signed, v, np.abs(v))
-        return np.minimum(np.maximum(v, self._low), self._high)
-
-    def __call__(self, z: np.ndarray) -> np.ndarray:
-        """Objective of each row of ``z`` (k, P); (k,)."""
-        v = self.values(z)
-        terms = np.empty((len(v), 1, self._grads.shape[1]))
-        dot, grads = np.dot, self._grads
-        for i in range(len(v)):
-            dot(v[i:i + 1], grads, terms[i])
-        by_run = terms.reshape(len(v), *self._shape).transpose(1, 0, 2, 3)
-        return _objectives_by_run(np.add(self._fixed, by_run, order="C"))
-
-
-def _search_many(model: LinearModel, candidates: list[np.ndarray],
-                 pool: ProcessPoolExecutor | None = None) -> tuple[np.ndarray, float]:
-    """Nelder-Mead from every candidate at once (their halves on the pool's workers), then
-    from the best one again with a smaller step (``trials.neldermead``: each start's search
-    exactly as :func:`_search_one` makes it)."""
-    starts = np.array(candidates)
-    halves = [part for part in np.array_split(starts, 2) if len(part)]
-    if pool is not None and len(halves) > 1:
-        other = pool.submit(nelder_mead_many, model, halves[1], 0.5, 300)
-        mine = nelder_mead_many(model, halves[0], 0.5, 300)  # while a worker does the rest
-        theirs = other.result()
-        found = np.concatenate([mine[0], theirs[0]])
-        values = np.concatenate([mine[1], theirs[1]])
-    else:
-        found, values = nelder_mead_many(model, starts, 0.5, 300)
-    z = found[int(np.argmin(values))]  # the first best, as min() picks it
-    polished, value = nelder_mead_many(model, z[None], 0.1, 400)
-    return polished[0], float(value[0])
-
-
-def _search_one(model: LinearModel, candidates: list[np.ndarray],
-                pool: ProcessPoolExecutor | None = None) -> tuple[np.ndarray, float]:
-    """:func:`_search_many` one start at a time, with the one-point objective (the scalar
-    engine's way, as the fit was first written)."""
-    base, grads, bounds, params = model.base, model.grads, model.bounds, model.params
-
-    def one(z: np.ndarray) -> float:
-        return cell_objective(base + np.tensordot(_values(z, bounds, params), grads, axes=1))
-
-    found = [nelder_mead(one, z, 0.5, 300, lambda _s: None) for z in candidates]
-    z, _ = min(found, key=lambda t: t[1])
-    return nelder_mead(one, z, 0.1, 400, lambda _s: None)
-
-
-def _values(z: np.ndarray, bounds: dict[str, tuple[float, float]],
-            params: Sequence[str] = PARAMS) -> np.ndarray:
-    """Parameter values from the search vector (in units of STEP; magnitudes made >= 0; each
-    value held within its bounds, :data:`trials.plausible.BOUNDS`)."""
-    v = np.array([STEP[p] for p in params]) * z
-    return np.array([min(max(x if p in SIGNED else abs(x), bounds[p][0]), bounds[p][1])
-                     for p, x in zip(params, v, strict=True)])
 
 
 NEGLIGIBLE = 1e-3
@@ -372,6 +219,7 @@ def calibrate(profile: RobotProfile, *, log: Callable[[str], None] = print,
     it, so the other random slip gets other draws than with it on at 1e-16, and the last fit
     is tuned to the draws of the profile as it is written. Returns (fitted profile, objective,
     summaries) of the last fit; ``kw`` go to :func:`fit`."""
+    kw.setdefault("memo", {})  # the sensitivities one pass shares with the next
     while True:
         fitted, value, summary = fit(profile, params=params, log=log, **kw)
         dropped = negligible(fitted, params)
@@ -387,7 +235,8 @@ def fit(profile: RobotProfile, *, n: int = 30, seeds: Sequence[int] = DATA_SEEDS
         starts: int = 60, rounds: int = 3, fit_seed: int = 1,
         bounds: dict[str, tuple[float, float]] | None = None,
         params: Sequence[str] = PARAMS, log: Callable[[str], None] = print,
-        engine: str = "auto", step: Callable[[], None] | None = None
+        engine: str = "auto", step: Callable[[], None] | None = None,
+        memo: dict[Any, np.ndarray] | None = None
         ) -> tuple[RobotProfile, float, dict[int, dict[str, Any]]]:
     """Fit ``params`` of ``profile``'s error sources and measurement to the runs of the
     trials of ``seeds`` (``n`` runs of each maneuver on each, pooled), the other parameters
@@ -405,15 +254,17 @@ def fit(profile: RobotProfile, *, n: int = 30, seeds: Sequence[int] = DATA_SEEDS
        correction of the model, and minimise again; ``rounds`` times.
 
     ``engine``: ``auto`` or ``batch`` simulate with the lockstep kernel (the sensitivities'
-    trial sets in one batch) and run the Nelder-Mead searches of all starts at once;
-    ``scalar`` runs the fit as it first ran: scalar robots on the pool, one trial set at a
-    time, one start at a time. All three give the same fit (tests/test_trials_calibrate.py).
+    trial sets in one batch, those in ``memo`` not again: :func:`sensitivities`), run the
+    Nelder-Mead searches of all starts at once, and summarise the best round's runs rather
+    than running them again; ``scalar`` runs the fit as it first ran: scalar robots on the
+    pool, one trial set at a time, one start at a time, the best point's trials run again
+    for the summaries. All three give the same fit (tests/test_trials_calibrate.py).
     """
     bounds = BOUNDS if bounds is None else bounds
     seeds = tuple(seeds)
     pool = make_pool()
     try:
-        base, grads = sensitivities(profile, n, seeds, pool, params, engine)
+        base, grads = sensitivities(profile, n, seeds, pool, params, engine, memo)
         log(f"sensitivities measured ({len(params) + 1} trial sets of {len(seeds)} seeds)")
         if step:
             step()
@@ -424,7 +275,8 @@ def fit(profile: RobotProfile, *, n: int = 30, seeds: Sequence[int] = DATA_SEEDS
         # depend on where the last fit left the profile
         best_sim = math.inf
         best = start
-        search = _search_one if engine == "scalar" else _search_many
+        best_runs: Runs | None = None
+        search = search_one if engine == "scalar" else search_many
         for rnd in range(rounds):
             candidates = ([] if best_z is None else [best_z]) + [
                 rng.uniform(-3.0, 3.0, len(params)) for _ in range(starts)]
@@ -432,15 +284,18 @@ def fit(profile: RobotProfile, *, n: int = 30, seeds: Sequence[int] = DATA_SEEDS
                               candidates, pool)
             v = _values(z, bounds, params)
             point = with_values(start, {p: float(x) for p, x in zip(params, v, strict=True)})
-            simulated = run_errors(point, n, seeds, pool, engine)
+            runs = None if engine == "scalar" else trial_runs([point], n, seeds, pool, engine)
+            simulated = (run_errors(point, n, seeds, pool, engine) if runs is None
+                         else errors_of(runs, 0, seeds))
             sim_value = cell_objective(simulated)
             log(f"round {rnd}: model {value:.4f}, simulated {sim_value:.4f}")
             if step:
                 step()
             if sim_value < best_sim:
-                best_sim, best, best_z = sim_value, point, z
+                best_sim, best, best_z, best_runs = sim_value, point, z, runs
             correction = simulated - (base + np.tensordot(v, grads, axes=1))
-        summaries = {s: evaluate(best, n, s, pool, engine)[1] for s in seeds}
+        summaries = {s: evaluate(best, n, s, pool, engine)[1] if best_runs is None
+                     else summary_of(best_runs, 0, s) for s in seeds}
     finally:
         pool.shutdown()
     return best, best_sim, summaries

@@ -1,4 +1,4 @@
-"""Nelder-Mead from many starts at once: ``trials.calibrate.nelder_mead`` run on every start
+"""Nelder-Mead from many starts at once: ``nelder_mead`` (below) run on every start
 in lockstep (numpy arrays, one row per start), point for point the same search.
 
 Every start takes the same steps as it would alone: the same sort of its simplex, the same
@@ -77,3 +77,38 @@ def nelder_mead_many(f: BatchObjective, starts: np.ndarray, step: float, iters: 
     pick = np.argmin(values, axis=1)
     rows = np.arange(n_starts)
     return simplex[rows, pick], values[rows, pick]
+
+
+def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
+                log: Callable[[str], None]) -> tuple[np.ndarray, float]:
+    """A plain Nelder-Mead minimiser (no scipy in the project): returns (best x, f(best))."""
+    dim = len(x0)
+    simplex = [x0] + [x0 + step * np.eye(dim)[i] for i in range(dim)]
+    values = [f(x) for x in simplex]
+    for it in range(iters):
+        order = np.argsort(values)
+        simplex = [simplex[i] for i in order]
+        values = [values[i] for i in order]
+        if it % 10 == 0:
+            log(f"  iter {it}: best {values[0]:.4f}")
+        centroid = np.mean(simplex[:-1], axis=0)
+        worst = simplex[-1]
+        xr = centroid + (centroid - worst)
+        fr = f(xr)
+        if fr < values[0]:
+            xe = centroid + 2.0 * (centroid - worst)
+            fe = f(xe)
+            simplex[-1], values[-1] = (xe, fe) if fe < fr else (xr, fr)
+        elif fr < values[-2]:
+            simplex[-1], values[-1] = xr, fr
+        else:
+            xc = centroid + 0.5 * (worst - centroid)
+            fc = f(xc)
+            if fc < values[-1]:
+                simplex[-1], values[-1] = xc, fc
+            else:
+                best = simplex[0]
+                simplex = [best] + [best + 0.5 * (x - best) for x in simplex[1:]]
+                values = [values[0]] + [f(x) for x in simplex[1:]]
+    i = int(np.argmin(values))
+    return simplex[i], values[i]

@@ -5,6 +5,7 @@ maneuver after the other, on one robot whose rubber rings wear as it goes)."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
@@ -47,8 +48,13 @@ def _run_metres(name: str, profile: RobotProfile) -> float:
 
 
 def run_metres(name: str, profile: RobotProfile) -> float:
-    """Metres a wheel rolls in one run of maneuver ``name`` (:func:`maneuver_metres`)."""
-    return _run_metres(name, profile.error_free())
+    """Metres a wheel rolls in one run of maneuver ``name`` (:func:`maneuver_metres`). The
+    cache holds one run per maneuver and error-free robot: the measurement model, which
+    does not move the robot, is left out of its key (a fit tries many)."""
+    from robot.profile import Measurement
+
+    return _run_metres(name, dataclasses.replace(profile.error_free(),
+                                                 measurement=Measurement(0.0, 0.0)))
 
 
 def trial_driven(profile: RobotProfile, maneuvers: Sequence[str], n: int
