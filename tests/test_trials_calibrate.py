@@ -25,12 +25,13 @@ from trials.calibrate import (
     nelder_mead,
     run_errors,
     score,
+    sensitivities,
     values_of,
     with_values,
 )
 from trials.paper import PAPER_TABLE2, order_agrees
 from trials.plausible import BOUNDS, outside
-from trials.stats import ERRORS
+from trials.stats import ERRORS, rounded
 
 
 @pytest.fixture(scope="module")
@@ -167,12 +168,32 @@ def test_the_fit_is_the_same_on_the_scalar_and_the_batch_engine():
     params = ("scale_error", "diameter_mismatch", "heading_sigma_deg")
     kw = {"n": 3, "seeds": (100,), "starts": 2, "rounds": 1, "params": params,
           "log": lambda _s: None}
-    scalar, s_value, _ = fit(load_profile("paper"), engine="scalar", **kw)
-    batch, b_value, _ = fit(load_profile("paper"), engine="batch", **kw)
+    scalar, s_value, s_summaries = fit(load_profile("paper"), engine="scalar", **kw)
+    batch, b_value, b_summaries = fit(load_profile("paper"), engine="batch", **kw)
     a, b = values_of(scalar), values_of(batch)
     assert set(a) == set(b) and all(a[p] == pytest.approx(b[p], rel=1e-9, abs=1e-15) for p in a)
     assert b_value == pytest.approx(s_value, rel=1e-9)
     assert a["scale_error"] != 0.0  # it fitted something
+    # the batch fit summarises its best round's runs; the scalar one runs that trial again
+    assert rounded(b_summaries, 6) == rounded(s_summaries, 6)
+
+
+def test_sensitivities_kept_from_one_pass_are_the_ones_the_next_would_measure(monkeypatch):
+    import trials.calibrate
+
+    params = ("scale_error", "heading_sigma_deg")
+    memo: dict = {}
+    first = sensitivities(load_profile("paper"), 3, (100,), None, params, "batch", memo)
+    ran = []
+    real = trials.calibrate.run_errors_of
+    monkeypatch.setattr(trials.calibrate, "run_errors_of",
+                        lambda profiles, *a, **k: ran.extend(profiles) or real(profiles, *a, **k))
+    again = sensitivities(load_profile("paper"), 3, (100,), None, params, "batch", memo)
+    fewer = sensitivities(load_profile("paper"), 3, (100,), None, params[:1] + ("wear_per_m",),
+                          "batch", memo)
+    assert all(np.array_equal(x, y) for x, y in zip(first, again, strict=True))
+    assert np.array_equal(fewer[1][0], first[1][0])  # scale_error's, kept
+    assert len(ran) == 1 and ran[0].errors.wear_per_m > 0  # only the new trial set ran
 
 
 def test_the_old_module_entry_point_names_the_command_that_replaced_it(monkeypatch):
