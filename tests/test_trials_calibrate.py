@@ -189,7 +189,7 @@ def test_sensitivities_kept_from_one_pass_are_the_ones_the_next_would_measure(mo
     monkeypatch.setattr(trials.calibrate, "run_errors_of",
                         lambda profiles, *a, **k: ran.extend(profiles) or real(profiles, *a, **k))
     again = sensitivities(load_profile("paper"), 3, (100,), None, params, "batch", memo)
-    fewer = sensitivities(load_profile("paper"), 3, (100,), None, params[:1] + ("wear_per_m",),
+    fewer = sensitivities(load_profile("paper"), 3, (100,), None, ("scale_error", "wear_per_m"),
                           "batch", memo)
     assert all(np.array_equal(x, y) for x, y in zip(first, again, strict=True))
     assert np.array_equal(fewer[1][0], first[1][0])  # scale_error's, kept
