@@ -22,7 +22,7 @@ from typing import ClassVar
 
 from robot.command_spec import COMMANDS, CommandSpec, declare
 from robot.errors import OutOfRange
-from robot.units import Unit
+from robot.units import Unit, deg_to_rad
 
 SPEED_MIN_MM_S = 200.0
 """Slowest VELOCITY the robot accepts (paper 4.1.1)."""
@@ -40,7 +40,7 @@ one master supervises."""
 
 COORD_LIMIT_MM = 32767.0
 """Largest magnitude of a position the wire's int16 in mm can carry."""
-ANGLE_LIMIT_RAD = math.radians(3276.7)
+ANGLE_LIMIT_RAD = deg_to_rad(3276.7)
 """Largest magnitude of an angle the wire's int16 in 0.1 degree can carry."""
 
 

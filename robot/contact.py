@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robot.frames import Pose, compose
+from robot.units import mm_to_cm
 
 if TYPE_CHECKING:
     from robot.sonar import Obstacles
@@ -349,8 +350,8 @@ class Contact:
     @property
     def message(self) -> str:
         """The robot's ERROR message: what it hit and where (cm, the layout's frame)."""
-        return (f"collision: the body hit {self.name} at ({self.layout_x_mm / 10.0:.1f}, "
-                f"{self.layout_y_mm / 10.0:.1f}) cm in the layout's frame")
+        return (f"collision: the body hit {self.name} at ({mm_to_cm(self.layout_x_mm):.1f}, "
+                f"{mm_to_cm(self.layout_y_mm):.1f}) cm in the layout's frame")
 
 
 class ContactModel:

@@ -19,6 +19,7 @@ from robot.sonar import cast_beam, cast_cone
 from robot.sonar_ring import cast_cones, heeded
 from robot.status import PoseReport
 from robot.telemetry import Telemetry
+from robot.units import deg_to_rad
 
 if TYPE_CHECKING:
     from robot.contact import Contact
@@ -43,13 +44,13 @@ def placed_pose(profile: RobotProfile, rng: np.random.Generator, pose: Pose) -> 
     dx, dy, dt = rng.standard_normal(3).tolist()  # floats: numpy scalars would make every
     # plant step numpy scalar arithmetic (the same numbers, four times slower)
     return (pose[0] + e.placement_sigma_mm * dx, pose[1] + e.placement_sigma_mm * dy,
-            pose[2] + math.radians(e.placement_sigma_deg) * dt)
+            pose[2] + deg_to_rad(e.placement_sigma_deg) * dt)
 
 
 def _heeded_mounts(profile: RobotProfile) -> list[tuple[float, float, float, float]]:
     """(x_mm, y_mm, heading_rad, cone half angle rad) of each sonar the stop rule heeds."""
     mounts = profile.sonars
-    return [(m.x_mm, m.y_mm, math.radians(m.heading_deg), math.radians(m.cone_half_angle_deg))
+    return [(m.x_mm, m.y_mm, deg_to_rad(m.heading_deg), deg_to_rad(m.cone_half_angle_deg))
             for m in (mounts[i] for i in heeded(mounts))]
 
 

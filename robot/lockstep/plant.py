@@ -14,7 +14,6 @@ read ahead in blocks.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -23,6 +22,7 @@ from robot.frames import Pose
 from robot.lockstep.arith import py_min
 from robot.lockstep.params import Fleet
 from robot.plant import WEAR_LIMIT
+from robot.units import deg_to_rad
 
 SLIP_BLOCK = 512
 """Half-normals read ahead per robot with random slips (a multiple of 4: see
@@ -41,7 +41,7 @@ def initial_draws(rngs: Sequence[np.random.Generator]) -> np.ndarray:
 def placed_poses(fleet: Fleet, start_poses: np.ndarray, draws: np.ndarray) -> np.ndarray:
     """(N, 3): where each body really stands (``robot.sim.placed_pose``)."""
     sigma_mm = fleet.column(lambda p: p.errors.placement_sigma_mm)
-    sigma_rad = fleet.column(lambda p: math.radians(p.errors.placement_sigma_deg))
+    sigma_rad = fleet.column(lambda p: deg_to_rad(p.errors.placement_sigma_deg))
     return np.stack([start_poses[:, 0] + sigma_mm * draws[:, 0],
                      start_poses[:, 1] + sigma_mm * draws[:, 1],
                      start_poses[:, 2] + sigma_rad * draws[:, 2]], axis=1)
