@@ -10,7 +10,7 @@ import numpy as np
 
 from robot.frames import Pose, to_frame, wrap_angle
 from robot.profile import Measurement
-from robot.units import mm_to_cm, rad_to_deg
+from robot.units import deg_to_rad, mm_to_cm, rad_to_deg
 
 
 def end_errors(target_pose: Pose, end_pose: Pose) -> tuple[float, float, float]:
@@ -57,7 +57,7 @@ def measured_end_pose(true_end: Pose, measurement: Measurement, rng: np.random.G
     dx, dy, dt = rng.spawn(1)[0].standard_normal(3)
     s = measurement.position_sigma_mm
     return (true_end[0] + s * float(dx), true_end[1] + s * float(dy),
-            true_end[2] + math.radians(measurement.heading_sigma_deg) * float(dt))
+            true_end[2] + deg_to_rad(measurement.heading_sigma_deg) * float(dt))
 
 
 def end_errors_of(target_pose: Pose, end_poses: np.ndarray) -> np.ndarray:
@@ -72,7 +72,7 @@ def end_errors_of(target_pose: Pose, end_poses: np.ndarray) -> np.ndarray:
     x = c * dx + s * dy
     y = -s * dx + c * dy
     theta = wrap_angle(end_poses[:, 2] - ft)
-    return np.stack([x / 10.0, y / 10.0, theta * (180.0 / math.pi)], axis=1)
+    return np.stack([mm_to_cm(x), mm_to_cm(y), rad_to_deg(theta)], axis=1)
 
 
 def measured_end_poses(true_ends: np.ndarray, measurement: Measurement,
@@ -81,6 +81,6 @@ def measured_end_poses(true_ends: np.ndarray, measurement: Measurement,
     three normals of each run's child stream (``trials.seeds.run_rngs`` with spawn key
     (0,)). Returns (N, 3)."""
     s = measurement.position_sigma_mm
-    h = math.radians(measurement.heading_sigma_deg)
+    h = deg_to_rad(measurement.heading_sigma_deg)
     return np.stack([true_ends[:, 0] + s * normals[:, 0], true_ends[:, 1] + s * normals[:, 1],
                      true_ends[:, 2] + h * normals[:, 2]], axis=1)

@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import mm_to_cm
+
 if TYPE_CHECKING:
     from robot.profile import RobotProfile
     from trials.maneuvers import Maneuver
@@ -145,7 +147,7 @@ def nominal_path_cm(profile: RobotProfile, maneuver: Maneuver) -> np.ndarray:
     ideal = dataclasses.replace(profile.error_free(), measurement=Measurement(0.0, 0.0))
     run = run_sim(ideal, maneuver, 0, 0, record=True)
     assert run.trace is not None
-    return np.column_stack((run.trace["true_x_mm"], run.trace["true_y_mm"])) / 10.0
+    return mm_to_cm(np.column_stack((run.trace["true_x_mm"], run.trace["true_y_mm"])))
 
 
 NOMINAL_STEP_CM = 0.5

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from robot.files import write_atomic
+from robot.units import mm_to_cm, rad_to_deg
 from trials.ablation import SOURCES, findings
 from trials.document import Document, to_html, to_markdown
 from trials.errors import TrialError
@@ -123,8 +124,8 @@ def _maneuvers(doc: Document, ts: TrialSet) -> None:
         m = load_maneuver(name)
         tx, ty, tt = m.target_pose
         items.append(f"{m.title} (paper Figure {m.figure}, `{m.program_path.name}`): "
-                     f"{m.description} Target ({tx / 10:g} cm, {ty / 10:g} cm, "
-                     f"{math.degrees(tt):g} deg).")
+                     f"{m.description} Target ({mm_to_cm(tx):g} cm, {mm_to_cm(ty):g} cm, "
+                     f"{rad_to_deg(tt):g} deg).")
     doc.ul(items)
 
 

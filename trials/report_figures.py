@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robot.units import mm_to_cm
 from trials.maneuvers import load_maneuver
 from trials.paper import PAPER_TABLE2, cells
 
@@ -73,7 +74,7 @@ def figure_tasks(ts: TrialSet, out: Path, stem: str) -> list[Task]:
         runs = ts.runs_of(name)
         traced = _traced(runs)
         if traced and ts.profile is not None:
-            paths = [np.column_stack((r.trace["true_x_mm"], r.trace["true_y_mm"])) / 10.0
+            paths = [mm_to_cm(np.column_stack((r.trace["true_x_mm"], r.trace["true_y_mm"])))
                      for r in traced if r.trace is not None]
             tasks.append((draw_deviation, (out / figure_file(stem, name, "deviation"),
                                            ts.profile, name, np.array([r.run for r in traced]),
@@ -113,7 +114,7 @@ def draw_deviation(png: Path, profile: RobotProfile, name: str, runs: np.ndarray
     m = load_maneuver(name)
     data = PathData(m.title, reference_path_cm(profile, m), [np.array(line) for line in
                                                              m.path_cm],
-                    (m.target_pose[0] / 10.0, m.target_pose[1] / 10.0, m.target_pose[2]),
+                    (mm_to_cm(m.target_pose[0]), mm_to_cm(m.target_pose[1]), m.target_pose[2]),
                     runs, paths, n_total)
     return save(deviation_figure(data), png)
 

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import deg_to_rad, rad_to_deg
 from trials.figures.style import (
     COLORBAR_IN,
     RUN_CMAP,
@@ -59,7 +60,7 @@ def covariance_ellipse(x: np.ndarray, y: np.ndarray, k: float
     values, vectors = np.linalg.eigh(cov)  # ascending
     values = np.maximum(values, 0.0)
     major = vectors[:, 1]
-    angle = math.degrees(math.atan2(major[1], major[0]))
+    angle = rad_to_deg(math.atan2(major[1], major[0]))
     return (float(np.mean(x)), float(np.mean(y)), 2 * k * math.sqrt(values[1]),
             2 * k * math.sqrt(values[0]), angle)
 
@@ -124,7 +125,7 @@ def _panel(ax: Axes, p: EndPoints, norm: Normalize) -> None:
                                  ls=style, zorder=4, label=f"{k:g}σ ellipse of the covariance"))
     length = ARROW_FRACTION * (x1 - x0)
     step = max(1, -(-len(p.x_cm) // MAX_ARROWS))
-    th = np.radians(p.theta_deg[::step])
+    th = deg_to_rad(p.theta_deg[::step])
     ax.quiver(p.x_cm[::step], p.y_cm[::step], length * np.cos(th), length * np.sin(th),
               p.runs[::step], cmap=RUN_CMAP, norm=norm, angles="xy", scale_units="xy",
               scale=1.0, width=0.003, alpha=0.6,

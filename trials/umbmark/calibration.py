@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from robot.profile import Measurement, PlantGeometry, RobotProfile
 from robot.sonar import Obstacles
+from robot.units import mm_to_cm
 from trials.umbmark.model import Derivation, corrected_geometry, derive, true_factors
 from trials.umbmark.runs import SquareTest, run_simulated_tests
 from trials.umbmark.table2 import CellChange, table2_change
@@ -92,7 +93,7 @@ class Calibration:
 
     @property
     def side_cm(self) -> float:
-        return self.before.side_mm / 10.0
+        return mm_to_cm(self.before.side_mm)
 
     @property
     def n(self) -> int:

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robot.profile import Geometry, RobotProfile
+from robot.units import mm_to_cm, rad_to_deg
 from trials.errors import CalibrationError
 
 QUARTER = math.pi / 2
@@ -123,11 +124,11 @@ def solve(cg_cw: tuple[float, float], cg_ccw: tuple[float, float], side_mm: floa
         return (float(params[0]), float(params[1]), rms)
     raise CalibrationError(
         f"the return errors ({_pair(cg_cw)} clockwise, {_pair(cg_ccw)} counter-clockwise) "
-        f"are no square of {side_mm / 10:g} cm with turn and curvature errors under a radian")
+        f"are no square of {mm_to_cm(side_mm):g} cm with turn and curvature errors under a radian")
 
 
 def _pair(cg: tuple[float, float]) -> str:
-    return f"({cg[0] / 10:.1f}, {cg[1] / 10:.1f}) cm"
+    return f"({mm_to_cm(cg[0]):.1f}, {mm_to_cm(cg[1]):.1f}) cm"
 
 
 # ------------------------------------------------------------------ E_d, E_b, corrections
@@ -160,12 +161,12 @@ def derive(cg_cw: tuple[float, float], cg_ccw: tuple[float, float], side_mm: flo
     alpha, beta, residual = solve(cg_cw, cg_ccw, side_mm)
     alpha1, beta1 = first_order(cg_cw, cg_ccw, side_mm)
     if QUARTER + alpha <= 0:
-        raise CalibrationError(f"alpha {math.degrees(alpha):.1f} deg: the turns would not turn")
+        raise CalibrationError(f"alpha {rad_to_deg(alpha):.1f} deg: the turns would not turn")
     e_b = QUARTER / (QUARTER + alpha)
     b = e_b * believed_wheelbase_mm
     if abs(b * beta) >= 2 * side_mm:
         raise CalibrationError(
-            f"beta {math.degrees(beta):.1f} deg per leg: a curve tighter than half the "
+            f"beta {rad_to_deg(beta):.1f} deg per leg: a curve tighter than half the "
             "wheelbase (one wheel would turn backwards), no unequal wheel sizes do that")
     e_d = (2 * side_mm + b * beta) / (2 * side_mm - b * beta)
     radius = math.inf if beta == 0 else side_mm / beta

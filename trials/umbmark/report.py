@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from robot.files import write_atomic
+from robot.units import mm_to_cm, rad_to_deg
 from trials.document import Document, to_html, to_markdown
 from trials.errors import TrialError
 from trials.umbmark.calibration import Calibration
@@ -27,7 +28,7 @@ def report_stem(profile_out: Path) -> str:
 
 
 def _cm(mm: float, digits: int = 2) -> str:
-    return "n/a" if not math.isfinite(mm) else f"{mm / 10.0:.{digits}f}"
+    return "n/a" if not math.isfinite(mm) else f"{mm_to_cm(mm):.{digits}f}"
 
 
 def _factor(before: float, after: float) -> str:
@@ -50,10 +51,10 @@ def found_lines(cal: Calibration) -> list[str]:
     d = cal.derivation
     radius = "infinite (no curvature)" if math.isinf(d.radius_mm) else \
         f"{d.radius_mm / 1000.0:.1f} m"
-    lines = [f"alpha {math.degrees(d.alpha_rad):+.4f} deg per 90-degree turn (first order "
-             f"{math.degrees(d.alpha_first_rad):+.4f}), beta {math.degrees(d.beta_rad):+.4f} "
-             f"deg per leg (first order {math.degrees(d.beta_first_rad):+.4f}); the two leave "
-             f"{d.residual_mm / 10.0:.2f} cm of the centres of gravity unexplained",
+    lines = [f"alpha {rad_to_deg(d.alpha_rad):+.4f} deg per 90-degree turn (first order "
+             f"{rad_to_deg(d.alpha_first_rad):+.4f}), beta {rad_to_deg(d.beta_rad):+.4f} "
+             f"deg per leg (first order {rad_to_deg(d.beta_first_rad):+.4f}); the two leave "
+             f"{mm_to_cm(d.residual_mm):.2f} cm of the centres of gravity unexplained",
              f"R {radius}, E_d {d.e_d:.6f}, E_b {d.e_b:.6f}"]
     if cal.truth is not None:
         t_d, t_b = cal.truth
@@ -88,14 +89,15 @@ def _off(found: float, true: float) -> str:
 # ---------------------------------------------------------------------- JSON
 
 def _test_json(t: SquareTest) -> dict[str, Any]:
-    out: dict[str, Any] = {"e_max_syst_cm": round(t.e_max_syst / 10, 4),
+    out: dict[str, Any] = {"e_max_syst_cm": round(mm_to_cm(t.e_max_syst), 4),
                            "measured_by": t.measured_by}
     for d in DIRECTIONS:
         cx, cy = t.cg(d)
-        out[d] = {"cg_x_cm": round(cx / 10, 4), "cg_y_cm": round(cy / 10, 4),
-                  "r_cg_cm": round(t.r_cg(d) / 10, 4), "spread_cm": round(t.spread(d) / 10, 4),
-                  "runs": [{"run": r.run, "eps_x_cm": round(r.eps_mm[0] / 10, 4),
-                            "eps_y_cm": round(r.eps_mm[1] / 10, 4)} for r in t.of(d)]}
+        out[d] = {"cg_x_cm": round(mm_to_cm(cx), 4), "cg_y_cm": round(mm_to_cm(cy), 4),
+                  "r_cg_cm": round(mm_to_cm(t.r_cg(d)), 4),
+                  "spread_cm": round(mm_to_cm(t.spread(d)), 4),
+                  "runs": [{"run": r.run, "eps_x_cm": round(mm_to_cm(r.eps_mm[0]), 4),
+                            "eps_y_cm": round(mm_to_cm(r.eps_mm[1]), 4)} for r in t.of(d)]}
     return out
 
 
@@ -105,11 +107,11 @@ def report_json(cal: Calibration) -> dict[str, Any]:
     out: dict[str, Any] = {
         "side_cm": cal.side_cm, "n": cal.n, "seed": cal.seed, "profile": cal.profile.name,
         "before": _test_json(cal.before),
-        "found": {"alpha_deg": math.degrees(d.alpha_rad), "beta_deg": math.degrees(d.beta_rad),
-                  "alpha_first_order_deg": math.degrees(d.alpha_first_rad),
-                  "beta_first_order_deg": math.degrees(d.beta_first_rad),
-                  "residual_cm": d.residual_mm / 10,
-                  "radius_cm": None if math.isinf(d.radius_mm) else d.radius_mm / 10,
+        "found": {"alpha_deg": rad_to_deg(d.alpha_rad), "beta_deg": rad_to_deg(d.beta_rad),
+                  "alpha_first_order_deg": rad_to_deg(d.alpha_first_rad),
+                  "beta_first_order_deg": rad_to_deg(d.beta_first_rad),
+                  "residual_cm": mm_to_cm(d.residual_mm),
+                  "radius_cm": None if math.isinf(d.radius_mm) else mm_to_cm(d.radius_mm),
                   "e_d": d.e_d, "e_b": d.e_b, "c_left": d.c_left, "c_right": d.c_right},
         "corrected": {"mm_per_pulse_left": new.mm_per_pulse_left,
                       "mm_per_pulse_right": new.mm_per_pulse_right,
@@ -119,8 +121,8 @@ def report_json(cal: Calibration) -> dict[str, Any]:
             "e_d": cal.truth[0], "e_b": cal.truth[1],
             "e_b_turns": turns_factor(cal.profile)},
         "systematic": None if cal.systematic is None else {
-            "before_e_max_syst_cm": cal.systematic[0].e_max_syst / 10,
-            "after_e_max_syst_cm": cal.systematic[1].e_max_syst / 10},
+            "before_e_max_syst_cm": mm_to_cm(cal.systematic[0].e_max_syst),
+            "after_e_max_syst_cm": mm_to_cm(cal.systematic[1].e_max_syst)},
         "table2": None if cal.table2 is None else [
             {"maneuver": c.maneuver, "error": c.error, "stat": c.stat, "paper": c.paper,
              "before": c.before, "after": c.after} for c in cal.table2],
@@ -231,9 +233,9 @@ def build_document(cal: Calibration, stem: str, command: str) -> Document:
 def _points(t: SquareTest, twin: SquareTest | None, title: str) -> Any:
     from trials.figures.umbmark import ReturnPoints
 
-    sys = None if twin is None else {d: (twin.cg(d)[0] / 10, twin.cg(d)[1] / 10)
+    sys = None if twin is None else {d: (mm_to_cm(twin.cg(d)[0]), mm_to_cm(twin.cg(d)[1]))
                                      for d in DIRECTIONS}
-    return ReturnPoints(title, {d: t.eps(d) / 10.0 for d in DIRECTIONS}, sys)
+    return ReturnPoints(title, {d: mm_to_cm(t.eps(d)) for d in DIRECTIONS}, sys)
 
 
 def figure(cal: Calibration) -> Any:

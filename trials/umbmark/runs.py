@@ -27,6 +27,7 @@ from robot.errors import LocomotionError
 from robot.frames import Pose
 from robot.profile import RobotProfile
 from robot.sonar import Obstacles
+from robot.units import cm_to_mm
 from trials.errors import CalibrationError, TrialError
 from trials.external import Measure, Prepare, run_sequence
 from trials.maneuvers import Maneuver
@@ -73,7 +74,7 @@ def driven_plan(profile: RobotProfile, side_cm: float, n: int) -> list[float]:
 def time_limit_s(profile: RobotProfile, side_cm: float) -> float:
     """Seconds a run of the square may take before it counts as not come back: the trials'
     limit plus the four sides at the slowest speed."""
-    return MAX_RUN_S + 4 * 10.0 * side_cm / profile.motion.speed_min_mm_s
+    return MAX_RUN_S + 4 * cm_to_mm(side_cm) / profile.motion.speed_min_mm_s
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,7 @@ def square_test(results: Sequence[RunResult], side_cm: float, n: int, measured_b
         est = r.estimated_end
         runs.append(SquareRun(direction, r.run, (measured[0] - est[0], measured[1] - est[1]),
                               measured, est, r.true_end if truth else None))
-    return SquareTest(10.0 * side_cm, tuple(runs), measured_by)
+    return SquareTest(cm_to_mm(side_cm), tuple(runs), measured_by)
 
 
 def run_simulated(profile: RobotProfile, side_cm: float, n: int, seed: int, *,
@@ -200,7 +201,7 @@ def run_simulated_tests(tests: Sequence[tuple[RobotProfile, int]], side_cm: floa
 def run_on_handle(handle: RobotHandle, side_cm: float, n: int, *, measure: Measure,
                   prepare: Prepare | None = None,
                   progress: Callable[[int, int], None] | None = None,
-                  max_s: float = MAX_RUN_S + 4 * 10.0 * 3000.0 / 200.0) -> SquareTest:
+                  max_s: float = MAX_RUN_S + 4 * cm_to_mm(3000.0) / 200.0) -> SquareTest:
     """The test on ``handle``'s robot, one run after the other: measured by its true pose
     where it reports one (the emulator), else by ``measure`` (the person types the return
     position). The runs stop at the first that does not come back (CalibrationError)."""
