@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
+from robot.units import mm_to_cm
 from workbench.cli import app, fail
 
 if TYPE_CHECKING:
@@ -25,9 +26,10 @@ def _summary(plan: Plan) -> list[str]:
     d, t = plan.drive.end_error(plan.request.goal.pose_mm)
     from workbench.planning.planner import legs_text
 
-    lines = [f"{legs_text(len(plan.legs))}, {plan.length_mm / 10:.1f} cm (shortest "
-             f"{plan.shortest_mm / 10:.1f} cm); in the planner's simulation the body keeps "
-             f"{plan.drive.min_clearance_mm / 10:.1f} cm or more and ends {d / 10:.1f} cm, "
+    lines = [f"{legs_text(len(plan.legs))}, {mm_to_cm(plan.length_mm):.1f} cm (shortest "
+             f"{mm_to_cm(plan.shortest_mm):.1f} cm); in the planner's simulation the body keeps "
+             f"{mm_to_cm(plan.drive.min_clearance_mm):.1f} cm or more and ends "
+             f"{mm_to_cm(d):.1f} cm, "
              f"{t:.1f} deg off the goal"]
     lines += [f"changed: {c}" for c in plan.changes]
     return lines
@@ -36,8 +38,8 @@ def _summary(plan: Plan) -> list[str]:
 def _outcome_line(outcome: RunOutcome, profile: str, seed: int) -> str:
     state = "ended" if outcome.finished else "stopped before the end (still busy)"
     return (f"driven ({profile} profile, seed {seed}): the body kept "
-            f"{outcome.clearance_mm / 10:.1f} cm or more from every obstacle and {state} "
-            f"{outcome.end_error_mm / 10:.1f} cm and {outcome.end_error_deg:.1f} deg off the "
+            f"{mm_to_cm(outcome.clearance_mm):.1f} cm or more from every obstacle and {state} "
+            f"{mm_to_cm(outcome.end_error_mm):.1f} cm and {outcome.end_error_deg:.1f} deg off the "
             "goal")
 
 
@@ -153,7 +155,7 @@ def _json(result: Plan, outcome: RunOutcome | None, output: Path | None) -> dict
     d, t = result.drive.end_error(result.request.goal.pose_mm)
 
     def cm(mm: float) -> float | None:
-        return round(mm / 10.0, 2) if math.isfinite(mm) else None
+        return round(mm_to_cm(mm), 2) if math.isfinite(mm) else None
 
     out: dict[str, Any] = {
         "legs": len(result.legs),

@@ -17,6 +17,7 @@ import threading
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
+from robot.units import mm_to_cm
 from workbench.console import parser as p
 from workbench.console.engine import Engine, EnterGraphic, LeaveGraphic, ManualKey
 from workbench.console.errors import ConsoleError
@@ -305,8 +306,8 @@ class Console:
             self.emit(f"error: {user_message(exc)}")
             return
         self.emit(f"ok: {item.path}: {legs_text(len(result.legs))}, "
-                  f"{result.length_mm / 10:.1f} cm; in simulation the body keeps "
-                  f"{result.drive.min_clearance_mm / 10:.1f} cm")
+                  f"{mm_to_cm(result.length_mm):.1f} cm; in simulation the body keeps "
+                  f"{mm_to_cm(result.drive.min_clearance_mm):.1f} cm")
         for change in result.changes:
             self.emit(f"event: the check changed: {change}")
         if self.interactive:

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robot.frames import Pose
+from robot.units import rad_to_deg
 from workbench.planning.shapes import Obstacle, distances_mm
 
 if TYPE_CHECKING:
@@ -55,7 +56,7 @@ class Drive:
         """(distance in mm, heading error in degrees) of the true end pose from ``goal``."""
         d = math.hypot(self.end[0] - goal[0], self.end[1] - goal[1])
         t = (self.end[2] - goal[2] + math.pi) % (2 * math.pi) - math.pi
-        return d, abs(math.degrees(t))
+        return d, abs(rad_to_deg(t))
 
 
 def body_corners(x_mm: np.ndarray, y_mm: np.ndarray, theta_rad: np.ndarray,

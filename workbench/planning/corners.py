@@ -27,6 +27,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import deg_to_rad
+
 if TYPE_CHECKING:
     from robot.profile import RobotProfile
 
@@ -114,7 +116,7 @@ def corner_deviation(profile: RobotProfile, turn_deg: float, exit_before_mm: flo
 
     robot = SimRobot(profile.error_free(), np.random.default_rng(0),
                      start_pose=(-LEG_MM, 0.0, 0.0))
-    t = math.radians(turn_deg)
+    t = deg_to_rad(turn_deg)
     end = (LEG_MM * math.cos(t), LEG_MM * math.sin(t))
     for command in (c.Logon(), c.Velocity(speed_mm_s), c.Go(0.0, 0.0, 0.0, -exit_before_mm),
                     c.Stop(end[0], end[1], t)):

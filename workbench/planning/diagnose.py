@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import cm_to_mm, mm_to_cm
 from workbench.planning.errors import BlockedPoseError, UnreachableError
 from workbench.planning.poses import EndPose
 from workbench.planning.shapes import Obstacle, bounds_mm, nearest_obstacle
@@ -30,7 +31,7 @@ CLOSED_MM = 0.5
 
 
 def _cm(mm: float) -> str:
-    return f"{mm / 10.0:.1f}"
+    return f"{mm_to_cm(mm):.1f}"
 
 
 def need_text(body_radius_mm: float, clearance_mm: float) -> str:
@@ -45,7 +46,7 @@ def check_pose(obstacles: list[Obstacle], pose: EndPose, role: str, body_radius_
     solid obstacle or nearer to one than the body's circle plus the clearance."""
     from shapely.geometry import Point
 
-    point = Point(pose.x_cm * 10.0, pose.y_cm * 10.0)
+    point = Point(cm_to_mm(pose.x_cm), cm_to_mm(pose.y_cm))
     for ob in obstacles:
         if ob.core.geom_type in ("Polygon", "MultiPolygon", "Point") and ob.grown(0.0).contains(
                 point):
@@ -103,12 +104,12 @@ def _free(obstacles: list[Obstacle], box: BaseGeometry, grow_mm: float) -> BaseG
 
 def _joined(obstacles: list[Obstacle], box: BaseGeometry, grow_mm: float, a: EndPose,
             b: EndPose) -> bool:
-    piece = _piece(_free(obstacles, box, grow_mm), a.x_cm * 10.0, a.y_cm * 10.0)
+    piece = _piece(_free(obstacles, box, grow_mm), cm_to_mm(a.x_cm), cm_to_mm(a.y_cm))
     if piece is None:
         return False
     from shapely.geometry import Point
 
-    return bool(piece.covers(Point(b.x_cm * 10.0, b.y_cm * 10.0)))
+    return bool(piece.covers(Point(cm_to_mm(b.x_cm), cm_to_mm(b.y_cm))))
 
 
 def _box(obstacles: list[Obstacle], start: EndPose, goal: EndPose, pad_mm: float
@@ -149,7 +150,8 @@ def _gap_between(obstacles: list[Obstacle], width_mm: float, start: EndPose,
     elems = _elements(obstacles)
     cores = np.array([e[1] for e in elems], dtype=object)
     radii = np.array([e[2] for e in elems])
-    line = LineString([(start.x_cm * 10, start.y_cm * 10), (goal.x_cm * 10, goal.y_cm * 10)])
+    line = LineString([(cm_to_mm(start.x_cm), cm_to_mm(start.y_cm)),
+                       (cm_to_mm(goal.x_cm), cm_to_mm(goal.y_cm))])
     best: tuple[float, float, int, int] | None = None
     for i, (ob, core, radius, k) in enumerate(elems):
         d = shapely.distance(core, cores[i + 1:]) - radius - radii[i + 1:]
@@ -178,7 +180,7 @@ def _gap_between(obstacles: list[Obstacle], width_mm: float, start: EndPose,
 
 
 def _enclosing(obstacles: list[Obstacle], box: BaseGeometry, pose: EndPose) -> list[int]:
-    piece = _piece(_free(obstacles, box, CLOSED_MM), pose.x_cm * 10.0, pose.y_cm * 10.0)
+    piece = _piece(_free(obstacles, box, CLOSED_MM), cm_to_mm(pose.x_cm), cm_to_mm(pose.y_cm))
     if piece is None:
         return []
     edge = piece.boundary.buffer(2.0 * CLOSED_MM)
@@ -196,8 +198,8 @@ def unreachable(obstacles: list[Obstacle], start: EndPose, goal: EndPose,
         ids = _enclosing(obstacles, box, goal)
         inner, who = goal, "goal"
         whole = _free(obstacles, box, CLOSED_MM)
-        piece = _piece(whole, goal.x_cm * 10.0, goal.y_cm * 10.0)
-        start_piece = _piece(whole, start.x_cm * 10.0, start.y_cm * 10.0)
+        piece = _piece(whole, cm_to_mm(goal.x_cm), cm_to_mm(goal.y_cm))
+        start_piece = _piece(whole, cm_to_mm(start.x_cm), cm_to_mm(start.y_cm))
         if piece is not None and start_piece is not None and piece.area > start_piece.area:
             ids, inner, who = _enclosing(obstacles, box, start), start, "start"
         walls = ", ".join(f"#{i}" for i in ids) or "the walls"

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robot.units import cm_to_mm, mm_to_cm, rad_to_deg
 from workbench.planning.errors import PlanError
 from workbench.planning.poses import EndPose
 from workbench.planning.shapes import Obstacle, bounds_mm, distances_mm
@@ -42,10 +43,10 @@ def random_poses(obstacles: list[Obstacle], rng: np.random.Generator, count: int
     out: list[EndPose] = []
     x0, y0, x1, y1 = bounds
     while len(out) < count:
-        x = rng.integers(math.ceil(x0 / 10), math.floor(x1 / 10), size=64)
-        y = rng.integers(math.ceil(y0 / 10), math.floor(y1 / 10), size=64)
+        x = rng.integers(math.ceil(mm_to_cm(x0)), math.floor(mm_to_cm(x1)), size=64)
+        y = rng.integers(math.ceil(mm_to_cm(y0)), math.floor(mm_to_cm(y1)), size=64)
         t = rng.integers(-180, 180, size=64)
-        pts = shapely.points(x * 10.0, y * 10.0)
+        pts = shapely.points(cm_to_mm(x), cm_to_mm(y))
         ok = distances_mm(obstacles, pts) >= keep_mm
         for ob in solid:
             ok &= ~shapely.contains(ob.grown(0.0), pts)
@@ -140,7 +141,7 @@ def drive_session(text: str, layout: Layout, profile: RobotProfile, start: EndPo
                                   g.body_width_mm)
     gx, gy, gt = goal.pose_mm
     ex, ey, et = robot.true_pose
-    d_deg = abs(math.degrees((et - gt + math.pi) % (2 * math.pi) - math.pi))
+    d_deg = abs(rad_to_deg((et - gt + math.pi) % (2 * math.pi) - math.pi))
     outcome = RunOutcome(clearance, math.hypot(ex - gx, ey - gy), d_deg, finished)
     return outcome, np.stack([x, y, t], axis=1)
 
@@ -188,5 +189,5 @@ def evaluate_pair(request: PlanRequest, roadmap: Roadmap, grid_mm: float,
 def layout_bounds(layout: Layout, obstacles: list[Obstacle]) -> tuple[float, float, float,
                                                                       float]:
     """The box (mm) around the obstacles and the layout's poses."""
-    poses = [(p.x_cm * 10.0, p.y_cm * 10.0) for p in layout.poses.values()]
+    poses = [(cm_to_mm(p.x_cm), cm_to_mm(p.y_cm)) for p in layout.poses.values()]
     return bounds_mm(obstacles, *poses)

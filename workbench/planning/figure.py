@@ -59,5 +59,5 @@ def draw_plan(fig: Figure, plan: Plan) -> None:
                     color=PATH, zorder=4)
     ax.legend(loc="upper right", fontsize=8, framealpha=0.85)
     ax.set_title(f"{ax.get_title(loc='left')}: {r.start.name} -> {r.goal.name}, "
-                 f"{len(plan.legs)} legs, {plan.length_mm / 10:.0f} cm, clearance "
+                 f"{len(plan.legs)} legs, {mm_to_cm(plan.length_mm):.0f} cm, clearance "
                  f"{r.clearance_cm:g} cm", loc="left", fontsize=11)

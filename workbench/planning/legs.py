@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robot.frames import Pose
-from robot.units import wrap_deg
+from robot.units import cm_to_mm, deg_to_rad, mm_to_cm, rad_to_deg, wrap_deg
 from workbench.planning.corners import exit_rule, fastest_speed
 from workbench.planning.shapes import Obstacle, nearest_obstacle
 from workbench.planning.simplify import line_intersection
@@ -87,7 +87,7 @@ class Leg:
 def leg_headings(waypoints_mm: np.ndarray) -> list[int]:
     """Whole-degree heading of each leg (n legs for n + 1 waypoints)."""
     d = np.diff(waypoints_mm, axis=0)
-    return [round(wrap_deg(math.degrees(math.atan2(dy, dx)))) for dx, dy in d]
+    return [round(wrap_deg(rad_to_deg(math.atan2(dy, dx)))) for dx, dy in d]
 
 
 def corner_turns(headings_deg: list[int]) -> list[int]:
@@ -96,7 +96,7 @@ def corner_turns(headings_deg: list[int]) -> list[int]:
 
 
 def _unit(deg: float) -> np.ndarray:
-    return np.array([math.cos(math.radians(deg)), math.sin(math.radians(deg))])
+    return np.array([math.cos(deg_to_rad(deg)), math.sin(deg_to_rad(deg))])
 
 
 def _project(point: np.ndarray, origin: np.ndarray, heading_deg: float) -> np.ndarray:
@@ -159,7 +159,7 @@ def build_legs(draft: Draft, profile: RobotProfile, obstacles: list[Obstacle],
     legs: list[Leg] = []
     prev_end = wp[0]
     for i in range(1, n + 1):
-        origin = np.round(wp[i] / 10.0) * 10.0
+        origin = cm_to_mm(np.round(mm_to_cm(wp[i])))
         heading = headings[i - 1]
         entry = _project(prev_end, origin, heading)
         end_kind = GOAL if i == n else STOP if i in stops else DRIVE
@@ -169,7 +169,7 @@ def build_legs(draft: Draft, profile: RobotProfile, obstacles: list[Obstacle],
         v_corner = 0.0
         before = 0.0
         if end_kind == DRIVE:
-            nxt_origin = np.round(wp[i + 1] / 10.0) * 10.0
+            nxt_origin = cm_to_mm(np.round(mm_to_cm(wp[i + 1])))
             x = line_intersection(origin, _unit(heading), nxt_origin, _unit(headings[i]))
             near = 0.3 * min(lengths[i - 1], lengths[i])
             if turn != 0 and x is not None and np.hypot(*(x - origin)) <= near:
@@ -177,12 +177,12 @@ def build_legs(draft: Draft, profile: RobotProfile, obstacles: list[Obstacle],
             v_corner = _at_corner_speed(s_mm, i, rests, leg_speed[i - 1], accel)
             before = min(exit_rule(turn, v_corner)[0], 0.5 * lengths[i - 1])
             x_corner = float(np.dot(exit_point - origin, _unit(heading)))
-            exit_cm = round((x_corner - before) / 10.0)
+            exit_cm = round(mm_to_cm(x_corner - before))
         reference = np.array([prev_end, entry, exit_point])
         line = shapely.linestrings(reference)
         nearest, dist = nearest_obstacle(obstacles, line)
         legs.append(Leg(
-            index=i, origin_cm=(round(origin[0] / 10.0), round(origin[1] / 10.0)),
+            index=i, origin_cm=(round(mm_to_cm(origin[0])), round(mm_to_cm(origin[1]))),
             heading_deg=heading, speed_mm_s=leg_speed[i - 1], end=end_kind, exit_cm=exit_cm,
             turn_deg=turn, corner_speed_mm_s=v_corner, exit_before_mm=before,
             reference_mm=reference, length_mm=float(lengths[i - 1]),

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import cm_to_mm, mm_to_cm
 from workbench.planning.check import Drive, drive_program
 from workbench.planning.corners import TURNS_DEG, exit_rule
 from workbench.planning.diagnose import check_pose, path_length_mm, unreachable
@@ -86,7 +87,7 @@ class PlanRequest:
 
     @property
     def clearance_mm(self) -> float:
-        return self.clearance_cm * 10.0
+        return cm_to_mm(self.clearance_cm)
 
     @property
     def cruise_mm_s(self) -> float:
@@ -243,7 +244,7 @@ class _Planner:
         wp = simple.copy()
         for k in range(1, len(wp) - 1):
             wp[k] = self.round_corner(wp[k])
-        wp[-1] = np.round(wp[-1] / 10.0) * 10.0
+        wp[-1] = cm_to_mm(np.round(mm_to_cm(wp[-1])))
         return Draft(r.start.pose_mm, r.goal.pose_mm, wp, r.cruise_mm_s, budget)
 
     def round_corner(self, point_mm: np.ndarray) -> np.ndarray:
@@ -251,7 +252,7 @@ class _Planner:
         obstacles."""
         import shapely
 
-        lo = np.floor(point_mm / 10.0) * 10.0
+        lo = cm_to_mm(np.floor(mm_to_cm(point_mm)))
         options = lo + np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [10.0, 10.0]])
         d = distances_mm(self.obstacles, shapely.points(options))
         return options[int(np.argmax(d))]
@@ -267,7 +268,8 @@ class _Planner:
             if (leg.clearance_mm < self.clearance - LEG_SHARE_MM
                     and leg.length_mm >= MIN_SPLIT_MM and leg.index not in self.kept_low):
                 i = leg.index
-                mid = np.round((draft.waypoints_mm[i - 1] + draft.waypoints_mm[i]) / 20.0) * 10.0
+                halfway_mm = (draft.waypoints_mm[i - 1] + draft.waypoints_mm[i]) / 2.0
+                mid = cm_to_mm(np.round(mm_to_cm(halfway_mm)))
                 trial = Draft(draft.start, draft.goal,
                               np.insert(draft.waypoints_mm, i, mid, axis=0), draft.speed_mm_s,
                               draft.budget_mm)
@@ -280,8 +282,9 @@ class _Planner:
                 draft.waypoints_mm = trial.waypoints_mm
                 self.changes.append(
                     f"leg {i} ({self.name(i - 1, n)} -> {self.name(i, n)}): an extra waypoint "
-                    f"halfway, at ({mid[0] / 10:g}, {mid[1] / 10:g}): with its heading rounded "
-                    f"to {leg.heading_deg} deg the line kept only {leg.clearance_mm / 10:.1f} cm")
+                    f"halfway, at ({mm_to_cm(mid[0]):g}, {mm_to_cm(mid[1]):g}): with its heading "
+                    f"rounded to {leg.heading_deg} deg the line kept only "
+                    f"{mm_to_cm(leg.clearance_mm):.1f} cm")
                 return True
         return False
 
@@ -307,8 +310,8 @@ class _Planner:
             near = [(d, k) for d, k in near if d <= BLAME_RADIUS_MM]
             if not near:
                 raise PlanCheckError(
-                    f"{problem} at ({p[0] / 10:.1f}, {p[1] / 10:.1f}) cm, away from any corner "
-                    "the planner could slow down or stop at")
+                    f"{problem} at ({mm_to_cm(p[0]):.1f}, {mm_to_cm(p[1]):.1f}) cm, away from any "
+                    "corner the planner could slow down or stop at")
             k = min(near)[1]
             reason = problem
         speed = min(legs[k - 1].speed_mm_s, legs[k].speed_mm_s)
@@ -343,10 +346,10 @@ class _Planner:
 
             ob, _ = nearest_obstacle(self.obstacles, Point(p))
             what = ob.describe() if ob is not None else "an obstacle"
-            return (f"the body came within {drive.min_clearance_mm / 10:.1f} cm of {what}", k)
+            return (f"the body came within {mm_to_cm(drive.min_clearance_mm):.1f} cm of {what}", k)
         d, t = drive.end_error(self.request.goal.pose_mm)
         if d > END_TOLERANCE_MM or t > END_TOLERANCE_DEG:
-            return f"the robot ended {d / 10:.1f} cm and {t:.1f} deg off the goal", None
+            return f"the robot ended {mm_to_cm(d):.1f} cm and {t:.1f} deg off the goal", None
         return None
 
     def run(self) -> Plan:
@@ -388,17 +391,17 @@ class _Planner:
             f"A path from {r.start.describe()} to {r.goal.describe()}",
             f"through {r.layout_path}" + (f" ({r.layout.name})" if r.layout.name else "") + ".",
             f"Made by: {r.command()}",
-            f"Robot: profile {r.profile_name}, body {g.body_length_mm / 10:g} x "
-            f"{g.body_width_mm / 10:g} cm (its circle {2 * self.radius / 10:.1f} cm across); "
-            f"clearance {r.clearance_cm:g} cm.",
-            f"{legs_text(len(legs))}, {path_length_mm(draft.waypoints_mm) / 10:.1f} cm (the "
-            f"shortest path for the body and clearance is {self.shortest_mm / 10:.1f} cm).",
+            f"Robot: profile {r.profile_name}, body {mm_to_cm(g.body_length_mm):g} x "
+            f"{mm_to_cm(g.body_width_mm):g} cm (its circle {mm_to_cm(2 * self.radius):.1f} cm "
+            f"across); clearance {r.clearance_cm:g} cm.",
+            f"{legs_text(len(legs))}, {mm_to_cm(path_length_mm(draft.waypoints_mm)):.1f} cm (the "
+            f"shortest path for the body and clearance is {mm_to_cm(self.shortest_mm):.1f} cm).",
         ]
         if drive is not None:
             d, t = drive.end_error(r.goal.pose_mm)
             lines.append(f"Checked in simulation (sonar on, no error sources): the body keeps "
-                         f"{drive.min_clearance_mm / 10:.1f} cm or more from every obstacle")
-            lines.append(f"and ends {d / 10:.1f} cm and {t:.1f} deg off the goal after "
+                         f"{mm_to_cm(drive.min_clearance_mm):.1f} cm or more from every obstacle")
+            lines.append(f"and ends {mm_to_cm(d):.1f} cm and {t:.1f} deg off the goal after "
                          f"{drive.time_s:.1f} s.")
         if self.changes:
             lines.append("The check made the planner change:")

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from robot.frames import Pose
-from robot.units import wrap_deg
+from robot.units import cm_to_mm, deg_to_rad, mm_to_cm, rad_to_deg, wrap_deg
 from workbench.errors import LayoutError
 from workbench.layout.model import Layout
 from workbench.planning.errors import PoseError
@@ -29,7 +29,7 @@ class EndPose:
     @property
     def pose_mm(self) -> Pose:
         """(x_mm, y_mm, theta_rad)."""
-        return (self.x_cm * 10.0, self.y_cm * 10.0, math.radians(self.theta_deg))
+        return (cm_to_mm(self.x_cm), cm_to_mm(self.y_cm), deg_to_rad(self.theta_deg))
 
     def describe(self) -> str:
         """``dock (40, 200, 180 deg)``, or ``(40, 200, 180 deg)`` for a pose given as
@@ -53,8 +53,8 @@ def parse_pose(text: str, layout: Layout, option: str, default_name: str,
     words = text.replace(",", " ").split()
     if here is not None and len(words) == 1 and words[0].upper() == "HERE":
         x, y, t = here
-        return EndPose(default_name, round(x / 10.0, 1), round(y / 10.0, 1),
-                       round(wrap_deg(math.degrees(t)), 1))
+        return EndPose(default_name, round(mm_to_cm(x), 1), round(mm_to_cm(y), 1),
+                       round(wrap_deg(rad_to_deg(t)), 1))
     if len(words) == 1:
         try:
             p = layout.pose(words[0])

@@ -21,13 +21,14 @@ robot cannot drive through within the clearance is a STOP there and a SPIN.
 
 from __future__ import annotations
 
+from robot.units import mm_to_cm
 from workbench.planning.legs import DRIVE, GOAL, STOP, Leg
 
 COMMENT_COLUMN = 28
 
 
 def _cm(value_mm: float) -> str:
-    return f"{value_mm / 10.0:.1f}"
+    return f"{mm_to_cm(value_mm):.1f}"
 
 
 def _statement(text: str, comment: str = "") -> str:

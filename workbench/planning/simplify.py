@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import rad_to_deg
 from workbench.planning.visibility import clear_segments
 
 if TYPE_CHECKING:
@@ -34,7 +35,7 @@ def turn_deg(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
     """Signed turn (degrees, counter-clockwise positive) of the path a -> b -> c at b."""
     h1 = math.atan2(b[1] - a[1], b[0] - a[0])
     h2 = math.atan2(c[1] - b[1], c[0] - b[0])
-    return math.degrees((h2 - h1 + math.pi) % (2 * math.pi) - math.pi)
+    return rad_to_deg((h2 - h1 + math.pi) % (2 * math.pi) - math.pi)
 
 
 def line_intersection(p: np.ndarray, d: np.ndarray, q: np.ndarray, e: np.ndarray
