@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from robot.units import mm_to_cm
 from workbench.cli import app, fail
 from workbench.dialect_option import DialectName, DialectOption
 
@@ -184,8 +185,8 @@ def _header(cal: Calibration, command: str, profile_arg: str) -> list[str]:
     d = cal.derivation
     lines = [f"Odometry calibrated by UMBmark (docs/calibration.md): {command}",
              f"Found E_d {d.e_d:.6f}, E_b {d.e_b:.6f}; E_max,syst "
-             f"{cal.before.e_max_syst / 10:.2f} cm before"
-             + ("" if cal.after is None else f", {cal.after.e_max_syst / 10:.2f} cm after")
+             f"{mm_to_cm(cal.before.e_max_syst):.2f} cm before"
+             + ("" if cal.after is None else f", {mm_to_cm(cal.after.e_max_syst):.2f} cm after")
              + f" ({cal.n} runs each way on a {cal.side_cm:g} cm square).",
              "[geometry] holds what the robot believes, corrected; [plant] its true body and "
              f"[errors], [measurement] its error model, as in profile {profile_arg!r}."]
@@ -209,13 +210,14 @@ def _print(cal: Calibration, out: Path, files: list[Path]) -> None:
     typer.echo(f"{'':<30}" + "".join(f"{name:>12}" for name, _ in tests))
     for d in DIRECTIONS:
         typer.echo(f"{'r_cg ' + WORDS[d]:<30}"
-                   + "".join(f"{t.r_cg(d) / 10:>12.2f}" for _, t in tests))
+                   + "".join(f"{mm_to_cm(t.r_cg(d)):>12.2f}" for _, t in tests))
         typer.echo(f"{'spread ' + WORDS[d]:<30}"
-                   + "".join(f"{t.spread(d) / 10:>12.2f}" for _, t in tests))
-    typer.echo(f"{'E_max,syst':<30}" + "".join(f"{t.e_max_syst / 10:>12.2f}" for _, t in tests))
+                   + "".join(f"{mm_to_cm(t.spread(d)):>12.2f}" for _, t in tests))
+    typer.echo(f"{'E_max,syst':<30}"
+               + "".join(f"{mm_to_cm(t.e_max_syst):>12.2f}" for _, t in tests))
     if cal.systematic is not None:
         typer.echo(f"{'E_max,syst, systematic alone':<30}"
-                   + "".join(f"{t.e_max_syst / 10:>12.2f}" for t in cal.systematic))
+                   + "".join(f"{mm_to_cm(t.e_max_syst):>12.2f}" for t in cal.systematic))
     for line in found_lines(cal):
         typer.echo(f"found: {line}")
     if cal.table2:

@@ -15,7 +15,7 @@ from pathlib import Path
 from robot.frames import compose
 from robot.profile import RobotProfile
 from robot.sonar import Obstacles
-from robot.units import mm_to_cm
+from robot.units import cm_to_mm, mm_to_cm
 from trials.umbmark.square import DIRECTIONS, corners_cm
 from workbench.errors import LayoutError
 from workbench.layout import load
@@ -40,11 +40,11 @@ def square_room(path: Path, start_name: str | None, side_cm: float, profile: Rob
     shapes = layout_obstacles(layout)
     g = profile.geometry
     body_mm = 0.5 * math.hypot(g.body_length_mm, g.body_width_mm)
-    need_mm = body_mm + DRIFT_FRACTION * 10.0 * side_cm
+    need_mm = body_mm + DRIFT_FRACTION * cm_to_mm(side_cm)
     name = start_name or (DEFAULT_START if DEFAULT_START in layout.poses else None)
     where = f"pose {name!r}" if name else "the layout's origin"
     for d in DIRECTIONS:
-        points = [(0.0, 0.0)] + [(10.0 * x, 10.0 * y) for x, y, _ in corners_cm(side_cm, d)]
+        points = [(0.0, 0.0)] + [(cm_to_mm(x), cm_to_mm(y)) for x, y, _ in corners_cm(side_cm, d)]
         line = LineString([compose(at, (x, y, 0.0))[:2] for x, y in points])
         item, dist_mm = nearest_obstacle(shapes, line)
         if item is not None and dist_mm < need_mm:

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.units import deg_to_rad, mm_to_cm
 from workbench.errors import LayoutError
 from workbench.layout.model import Circle, Label, Layout, NamedPose, Polygon, anchor
 
@@ -113,7 +114,7 @@ def _shapes(ax: Axes, layout: Layout) -> None:
         ax.add_collection(PatchCollection(
             [CirclePatch((c.x_cm, c.y_cm), c.radius_cm) for c in circles],
             facecolors=PILLAR_FILL, edgecolors=WALL, linewidths=1.2, label="pillars"))
-    walls = layout.to_obstacles().segments / 10.0  # mm -> cm: every straight wall
+    walls = mm_to_cm(layout.to_obstacles().segments)  # mm -> cm: every straight wall
     if len(walls):
         ax.add_collection(LineCollection(list(walls.reshape(-1, 2, 2)), colors=WALL, linewidths=2.5,
                                          capstyle="round", label="walls"))
@@ -131,7 +132,7 @@ def _texts(ax: Axes, layout: Layout, show_ids: bool) -> None:
     if poses:
         x = np.array([p.x_cm for p in poses])
         y = np.array([p.y_cm for p in poses])
-        th = np.radians([p.theta_deg for p in poses])
+        th = deg_to_rad(np.array([p.theta_deg for p in poses]))
         ax.scatter(x, y, s=50, color=POSE, zorder=4, label="poses")
         ax.quiver(x, y, np.cos(th), np.sin(th), color=POSE, angles="xy", scale_units="inches",
                   scale=2.5, width=0.0025, headwidth=4.0, headlength=5.0, zorder=4,

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from robot.units import deg_to_rad
 from workbench.layout.model import (
     Circle,
     Label,
@@ -85,8 +86,8 @@ def log_layout(rec: Any, layout: Layout, entity: str = "world/layout",
     if poses:
         rec.log(f"{entity}/poses",
                 rr.Arrows2D(origins=[(p.x_cm * k, p.y_cm * k) for p in poses],
-                            vectors=[(20 * k * math.cos(math.radians(p.theta_deg)),
-                                      20 * k * math.sin(math.radians(p.theta_deg)))
+                            vectors=[(20 * k * math.cos(deg_to_rad(p.theta_deg)),
+                                      20 * k * math.sin(deg_to_rad(p.theta_deg)))
                                      for p in poses],
                             colors=POSE_COLOR, labels=[p.name for p in poses], show_labels=True),
                 static=True)

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from robot.units import rad_to_deg
 from workbench.recording.geometry import (
     LayoutDrawing,
     body_outlines,
@@ -254,7 +255,8 @@ def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
     cols = [
         *rr.Transform3D.columns(translation=translation, quaternion=quaternion),
         *rr.AnyValues.columns(x_cm=f64_array(x_cm), y_cm=f64_array(y_cm),
-                              theta_deg=f64_array(np.degrees(theta_rad))),
+                              theta_deg=f64_array(rad_to_deg(np.asarray(theta_rad,
+                                                                        dtype=np.float64)))),
     ]
     rec.send_columns(entity, indexes=idx, columns=cols)
 

@@ -6,7 +6,6 @@ unit of every ``world/`` entity of a recording.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,6 +13,7 @@ import numpy as np
 from robot import commands as c
 from robot.commands import Command
 from robot.frames import Pose, compose, to_frame
+from robot.units import deg_to_rad
 
 MM_PER_CM = 10.0
 
@@ -61,7 +61,7 @@ def layout_drawing(layout: object) -> LayoutDrawing:
         out.label_text = [it.text for it in labels]
     poses = [it for it in items if isinstance(it, NamedPose)]
     if poses:
-        arr = np.array([(p.x_cm, p.y_cm, math.radians(p.theta_deg)) for p in poses])
+        arr = np.array([(p.x_cm, p.y_cm, deg_to_rad(p.theta_deg)) for p in poses])
         out.pose_xy = arr[:, :2]
         out.pose_dir = np.column_stack([np.cos(arr[:, 2]), np.sin(arr[:, 2])])
         out.pose_names = [p.name for p in poses]

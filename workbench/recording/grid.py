@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 NICE_STEPS = (1.0, 2.0, 5.0)
+DECADE = 10.0
+"""The grid steps repeat 1-2-5 in every power of ten (a count, not a unit)."""
 MIN_SPAN_CM = 50.0
 """The smallest area a grid covers (a robot standing still still gets a few lines)."""
 
@@ -61,10 +63,10 @@ def nice_step(span_cm: float, lines: int = 8) -> float:
     """The 1-2-5 step (cm) that divides ``span_cm`` into about ``lines`` parts."""
     raw = max(span_cm, 1e-9) / lines
     power = 10.0 ** math.floor(math.log10(raw))
-    for factor in (*NICE_STEPS, 10.0):
+    for factor in (*NICE_STEPS, DECADE):
         if factor * power >= raw:
             return factor * power
-    return 10.0 * power  # pragma: no cover - the loop always returns
+    return DECADE * power  # pragma: no cover - the loop always returns
 
 
 @dataclass

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from robot.units import mm_to_cm, rad_to_deg
 from workbench.recording.entities import ROBOT_COLORS
 from workbench.recording.grid import Bounds, make_grid
 
@@ -129,7 +130,7 @@ def _log_maneuver(rec: Any, name: str, runs: list[RunResult], k: int,
     lines = [np.array(line, dtype=np.float64) for line in m.path_cm]
     rec.log(f"{base}/path", rr.LineStrips2D(lines, radii=PATH_RADIUS_CM, colors=PATH_COLOR),
             static=True)
-    target = np.array([[m.target_pose[0], m.target_pose[1]]]) / 10.0
+    target = mm_to_cm(np.array([[m.target_pose[0], m.target_pose[1]]]))
     rec.log(f"{base}/target", rr.Points2D(target, radii=1.0, colors=TARGET_COLOR),
             static=True)
     for line in lines:
@@ -169,11 +170,11 @@ def _log_traces(rec: Any, base: str, traced: list[RunResult], color: tuple[int, 
         assert tr is not None
         idx = [rr.TimeColumn(RUN, sequence=np.full(len(tr["time_s"]), r.run, dtype=np.int64)),
                *time_indexes(tr["time_s"], None)]
-        send_pose_rows(rec, f"{robot}/true", idx, tr["true_x_mm"] / 10.0,
-                       tr["true_y_mm"] / 10.0, tr["true_theta_rad"])
-        send_points(rec, f"{robot}/estimate", idx, tr["est_x_mm"] / 10.0,
-                    tr["est_y_mm"] / 10.0)
-        strip = np.column_stack((tr["true_x_mm"], tr["true_y_mm"]))[::TRAIL_EVERY] / 10.0
+        send_pose_rows(rec, f"{robot}/true", idx, mm_to_cm(tr["true_x_mm"]),
+                       mm_to_cm(tr["true_y_mm"]), tr["true_theta_rad"])
+        send_points(rec, f"{robot}/estimate", idx, mm_to_cm(tr["est_x_mm"]),
+                    mm_to_cm(tr["est_y_mm"]))
+        strip = mm_to_cm(np.column_stack((tr["true_x_mm"], tr["true_y_mm"]))[::TRAIL_EVERY])
         strips.append(strip)
         area.add(strip)
     if strips:
@@ -193,7 +194,7 @@ def _log_ends(rec: Any, name: str, runs: list[RunResult], color: tuple[int, int,
     done = [r for r in runs if r.finished]
     if done:
         end = np.array([r.true_end for r in done], dtype=np.float64)
-        xy = end[:, :2] / 10.0
+        xy = mm_to_cm(end[:, :2])
         area.add(xy)
         rec.log(f"{base}/end", rr.Points2D.from_fields(radii=rr.Radius.ui_points(2.5),
                                                         colors=color), static=True)
@@ -201,7 +202,7 @@ def _log_ends(rec: Any, name: str, runs: list[RunResult], color: tuple[int, int,
         rec.send_columns(f"{base}/end", indexes=idx, columns=[
             *rr.Points2D.columns(positions=xy),
             *rr.AnyValues.columns(x_cm=f64_array(xy[:, 0]), y_cm=f64_array(xy[:, 1]),
-                                  theta_deg=f64_array(np.degrees(end[:, 2])))])
+                                  theta_deg=f64_array(rad_to_deg(end[:, 2])))])
         for error in (*POSITION_ERRORS, *HEADING_ERRORS):
             rec.log(error_entity(name, error), rr.SeriesPoints(
                 colors=color, markers=ERROR_MARKERS[error], marker_sizes=2.5,
@@ -210,8 +211,8 @@ def _log_ends(rec: Any, name: str, runs: list[RunResult], color: tuple[int, int,
                          np.array([getattr(r, error) for r in done]))
     failed = [r for r in runs if not r.finished]
     if failed:
-        xy = np.array([r.true_end[:2] if r.contact is None else r.contact for r in failed],
-                      dtype=np.float64) / 10.0
+        xy = mm_to_cm(np.array([r.true_end[:2] if r.contact is None else r.contact for r in failed],
+                      dtype=np.float64))
         area.add(xy)
         idx = [rr.TimeColumn(RUN, sequence=np.array([r.run for r in failed], dtype=np.int64))]
         rec.send_columns(f"{base}/failed", indexes=idx, columns=rr.Points2D.columns(
@@ -275,6 +276,6 @@ def _log_room(rec: Any, entity: str, layout: Layout, places: dict[str, Pose],
     tx, ty, theta = places[name]
     c, s = math.cos(-theta), math.sin(-theta)
     rec.log(entity, rr.Transform3D(
-        translation=[-(c * tx - s * ty) / 10.0, -(s * tx + c * ty) / 10.0, 0.0],
+        translation=[mm_to_cm(-(c * tx - s * ty)), mm_to_cm(-(s * tx + c * ty)), 0.0],
         rotation=rr.RotationAxisAngle(axis=[0.0, 0.0, 1.0], radians=-theta)), static=True)
     log_layout(rec, layout, entity=entity, units_per_cm=1.0)
