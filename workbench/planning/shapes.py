@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from robot.units import MM_PER_CM
+from robot.units import cm_to_mm
 from workbench.layout.model import Circle, Layout, Polygon, Polyline, Rect, Segment
 
 if TYPE_CHECKING:
@@ -64,20 +64,20 @@ def layout_obstacles(layout: Layout) -> list[Obstacle]:
         core: BaseGeometry
         radius = 0.0
         if isinstance(it, Segment):
-            core = LineString([(it.x0_cm * MM_PER_CM, it.y0_cm * MM_PER_CM),
-                               (it.x1_cm * MM_PER_CM, it.y1_cm * MM_PER_CM)])
+            core = LineString([(cm_to_mm(it.x0_cm), cm_to_mm(it.y0_cm)),
+                               (cm_to_mm(it.x1_cm), cm_to_mm(it.y1_cm))])
         elif isinstance(it, Polyline):
-            core = LineString([(x * MM_PER_CM, y * MM_PER_CM) for x, y in it.points_cm])
+            core = LineString([(cm_to_mm(x), cm_to_mm(y)) for x, y in it.points_cm])
         elif isinstance(it, Polygon):
             core = shapely.make_valid(
-                ShapelyPolygon([(x * MM_PER_CM, y * MM_PER_CM) for x, y in it.points_cm]))
+                ShapelyPolygon([(cm_to_mm(x), cm_to_mm(y)) for x, y in it.points_cm]))
         elif isinstance(it, Rect):
-            x0, y0 = it.x_cm * MM_PER_CM, it.y_cm * MM_PER_CM
-            x1, y1 = x0 + it.width_cm * MM_PER_CM, y0 + it.height_cm * MM_PER_CM
+            x0, y0 = cm_to_mm(it.x_cm), cm_to_mm(it.y_cm)
+            x1, y1 = x0 + cm_to_mm(it.width_cm), y0 + cm_to_mm(it.height_cm)
             core = shapely.box(x0, y0, x1, y1)
         elif isinstance(it, Circle):
-            core = Point(it.x_cm * MM_PER_CM, it.y_cm * MM_PER_CM)
-            radius = it.radius_cm * MM_PER_CM
+            core = Point(cm_to_mm(it.x_cm), cm_to_mm(it.y_cm))
+            radius = cm_to_mm(it.radius_cm)
         else:
             continue
         out.append(Obstacle(it.id, it.kind, core, radius))

@@ -13,10 +13,7 @@ import numpy as np
 from robot import commands as c
 from robot.commands import Command
 from robot.frames import Pose, compose, to_frame
-from robot.units import deg_to_rad
-
-MM_PER_CM = 10.0
-
+from robot.units import deg_to_rad, mm_to_cm
 
 # ---------------------------------------------------------------------- layout
 
@@ -191,10 +188,9 @@ class PathTracker:
     def strips_cm(self) -> np.ndarray:
         """Every line, (n, 2, 2) cm: its start and its end (one array, which rerun takes
         whole; a list of n small arrays it converts one by one, 25 us each)."""
-        return np.array([(ln.start_mm, ln.end_mm) for ln in self.lines],
-                        dtype=np.float64).reshape(-1, 2, 2) / MM_PER_CM
+        return mm_to_cm(np.array([(ln.start_mm, ln.end_mm) for ln in self.lines],
+                                 dtype=np.float64).reshape(-1, 2, 2))
 
     def ends_cm(self) -> np.ndarray:
         """Exit and rest points, (n, 2) cm."""
-        return np.array([ln.end_mm for ln in self.lines], dtype=np.float64).reshape(-1, 2) \
-            / MM_PER_CM
+        return mm_to_cm(np.array([ln.end_mm for ln in self.lines], dtype=np.float64).reshape(-1, 2))

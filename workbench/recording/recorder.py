@@ -26,11 +26,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robot.telemetry import BLOCK_ROWS
+from robot.units import mm_to_cm
 from workbench.errors import RecordingError
 from workbench.recording import APPLICATION_ID
 from workbench.recording import entities as ent
 from workbench.recording.files import AtomicRecordingFile
-from workbench.recording.geometry import MM_PER_CM, drawing_points, layout_drawing
+from workbench.recording.geometry import drawing_points, layout_drawing
 from workbench.recording.grid import Bounds, Grid, make_grid
 from workbench.recording.robot_streams import RobotStreams
 
@@ -143,7 +144,7 @@ class SessionRecorder:
             self._area.add(drawing_points(layout_drawing(session.layout)))
         for rid, handle in sorted(session.handles.items()):
             self._add_robot(rid, handle, send_blueprint=False)
-            self._area.add(np.array(handle.latest().estimated[:2]) / MM_PER_CM)
+            self._area.add(mm_to_cm(np.array(handle.latest().estimated[:2])))
         self._update_grid()
         self._send_blueprint()
         for entry in session.log:

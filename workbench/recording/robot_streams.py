@@ -20,9 +20,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robot.status import FLAG_MASK, status_names
+from robot.units import mm_to_cm
 from workbench.recording import entities as ent
 from workbench.recording.changes import ChangeFilter, Rows
-from workbench.recording.geometry import MM_PER_CM, PathTracker, TrailSegments
+from workbench.recording.geometry import PathTracker, TrailSegments
 from workbench.recording.grid import Bounds
 
 if TYPE_CHECKING:
@@ -62,7 +63,7 @@ class RobotStreams:
         body = handle.body()
         if body is not None:
             self.body_cm: tuple[float, float] | None = (
-                body.length_mm / MM_PER_CM, body.width_mm / MM_PER_CM)
+                mm_to_cm(body.length_mm), mm_to_cm(body.width_mm))
         else:
             self.body_cm = None
         self.sent = 0  # telemetry rows taken
@@ -128,14 +129,14 @@ class RobotStreams:
         tel.release(self.sent)  # sent: the session need not keep them
         t = cols["time_s"]
         wall = wall_at(t)
-        tx, ty, tth = (cols["true_x_mm"] / MM_PER_CM, cols["true_y_mm"] / MM_PER_CM,
+        tx, ty, tth = (mm_to_cm(cols["true_x_mm"]), mm_to_cm(cols["true_y_mm"]),
                        cols["true_theta_rad"])
         self._part(rec, "true", Rows(t, wall, np.column_stack([tx, ty, tth])))
         self._part(rec, "estimate", Rows(t, wall, np.column_stack(
-            [cols["est_x_mm"] / MM_PER_CM, cols["est_y_mm"] / MM_PER_CM,
+            [mm_to_cm(cols["est_x_mm"]), mm_to_cm(cols["est_y_mm"]),
              cols["est_theta_rad"]])))
-        self._part(rec, "target", Rows(t, wall, np.column_stack(
-            [cols["target_x_mm"], cols["target_y_mm"]]) / MM_PER_CM))
+        self._part(rec, "target", Rows(t, wall, mm_to_cm(np.column_stack(
+            [cols["target_x_mm"], cols["target_y_mm"]]))))
         for side, kind in WHEELS:
             self._part(rec, f"{side}/{kind}", Rows(
                 t, wall, cols[f"{TELEMETRY_KEY[kind]}_{side}_mm_s"][:, None]))
@@ -159,7 +160,7 @@ class RobotStreams:
         idx = ent.time_indexes(t, wall)
         points, labels = [], []
         for c in new:
-            self.contacts.append((c.x_mm / MM_PER_CM, c.y_mm / MM_PER_CM, f"hit {c.name}"))
+            self.contacts.append((mm_to_cm(c.x_mm), mm_to_cm(c.y_mm), f"hit {c.name}"))
             del self.contacts[:-ent.CONTACTS_DRAWN]
             points.append(np.array([p[:2] for p in self.contacts]))
             labels.append([p[2] for p in self.contacts])
@@ -176,14 +177,14 @@ class RobotStreams:
         wall = np.array(p.wall_s) if live else None
         est = np.array(p.est, dtype=np.float64)
         true = np.array(p.true, dtype=np.float64)
-        ex, ey = est[:, 0] / MM_PER_CM, est[:, 1] / MM_PER_CM
+        ex, ey = mm_to_cm(est[:, 0]), mm_to_cm(est[:, 1])
         self._part(rec, "estimate", Rows(t, wall, np.column_stack([ex, ey, est[:, 2]])))
         has_true = np.isfinite(true).all(axis=1)
         if has_true.any():
             tt = true[has_true]
             self._part(rec, "true", Rows(t[has_true], None if wall is None else
                                               wall[has_true], np.column_stack(
-                [tt[:, 0] / MM_PER_CM, tt[:, 1] / MM_PER_CM, tt[:, 2]])))
+                [mm_to_cm(tt[:, 0]), mm_to_cm(tt[:, 1]), tt[:, 2]])))
         self._send_status(rec, t, wall, np.array(p.status, dtype=np.int64))
         # polled robots: the trail of what the robot reported
         self._send_trail(rec, ex, ey, float(t[-1]), None if wall is None else float(wall[-1]))
@@ -218,12 +219,12 @@ class RobotStreams:
         one whose echo was the nearest); with no echo nothing is drawn, so the sensor's place
         is left out then (NaN) and a robot whose sonar sees nothing sends no sonar rows while
         it drives."""
-        echo = np.column_stack([cols["echo_x_mm"], cols["echo_y_mm"]]) / MM_PER_CM
+        echo = mm_to_cm(np.column_stack([cols["echo_x_mm"], cols["echo_y_mm"]]))
         seen = np.isfinite(echo).all(axis=1)
-        sensor = np.column_stack([cols["sonar_x_mm"], cols["sonar_y_mm"]]) / MM_PER_CM
+        sensor = mm_to_cm(np.column_stack([cols["sonar_x_mm"], cols["sonar_y_mm"]]))
         sensor[~seen] = np.nan
         self._part(rec, "sonar", Rows(t, wall, np.column_stack(
-            [echo, cols["sonar_range_mm"] / MM_PER_CM, sensor])))
+            [echo, mm_to_cm(cols["sonar_range_mm"]), sensor])))
 
     def _send_status(self, rec: Any, t: np.ndarray, wall: np.ndarray | None,
                      words: np.ndarray) -> None:
