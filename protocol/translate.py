@@ -1,5 +1,7 @@
 """Translation between the command vocabulary (mm, radians, mm/s floats) and wire packets
-(int16 mm, 0.1 degree, mm/s). The one place where units are converted for the wire."""
+(int16 mm, 0.1 degree, mm/s; int32 um and urad in the Y answer). The scaling itself is
+:mod:`robot.units`' (re-exported by :mod:`protocol.wire`); this module picks the packet and
+clamps to the integer ranges."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ from protocol import wire
 from protocol.errors import PacketError
 from protocol.packets import Params, PoseReply, Query, Request, Run, Simple, TruthReply
 from robot import commands as c
+from robot import units
 from robot.errors import OutOfRange
 from robot.status import PoseReport
 
@@ -60,11 +63,11 @@ def report_from_reply(reply: PoseReply) -> PoseReport:
 
 
 def _um(v_mm: float) -> int:
-    return max(wire.INT32_MIN, min(wire.INT32_MAX, round(v_mm * 1000.0)))
+    return max(wire.INT32_MIN, min(wire.INT32_MAX, units.mm_to_wire_um(v_mm)))
 
 
 def _urad(v_rad: float) -> int:
-    return max(wire.INT32_MIN, min(wire.INT32_MAX, round(v_rad * 1e6)))
+    return max(wire.INT32_MIN, min(wire.INT32_MAX, units.rad_to_wire_urad(v_rad)))
 
 
 def truth_reply(true_pose: tuple[float, float, float], est_pose: tuple[float, float, float],
@@ -77,6 +80,7 @@ def truth_reply(true_pose: tuple[float, float, float], est_pose: tuple[float, fl
 def poses_from_truth(reply: TruthReply) -> tuple[tuple[float, float, float],
                                                  tuple[float, float, float]]:
     """(true pose, estimated pose) in mm and radians from a Y answer."""
-    return ((reply.true_x_um / 1000.0, reply.true_y_um / 1000.0, reply.true_theta_urad / 1e6),
-            (reply.est_x_um / 1000.0, reply.est_y_um / 1000.0, reply.est_theta_urad / 1e6))
+    um, urad = units.wire_um_to_mm, units.wire_urad_to_rad
+    return ((um(reply.true_x_um), um(reply.true_y_um), urad(reply.true_theta_urad)),
+            (um(reply.est_x_um), um(reply.est_y_um), urad(reply.est_theta_urad)))
 

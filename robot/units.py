@@ -4,14 +4,26 @@ Three unit systems (DESIGN.md "Units"):
 
 - the language and user output: positions in cm, angles in degrees, speeds in mm/s;
 - the robot's internals: mm, radians, seconds;
-- the wire: int16 mm, int16 0.1 degree, int16 mm/s.
+- the wire: int16 mm, int16 0.1 degree, int16 mm/s (and the ``checked`` dialect's Y answer:
+  int32 micrometres and microradians).
 
-Every conversion between them is a function here; the command declaration
-(:mod:`robot.commands`) names each parameter's :class:`Unit` and every package converts
-through it. The pose formatter (:func:`pose_text`, :func:`pose_json`) is here too, so a pose
-reads the same in the console, the command log and the JSON output.
+Every conversion between them is a function here, the wire's scaling included (this module
+owns it; :mod:`protocol.wire` re-exports the functions, :mod:`protocol.translate` only clamps
+to the integer ranges). The command declaration (:mod:`robot.commands`) names each
+parameter's :class:`Unit` and every package converts through it. The pose formatter
+(:func:`pose_text`, :func:`pose_json`) is here too, so a pose reads the same in the console,
+the command log and the JSON output.
 
-The scalar functions also take numpy arrays (elementwise), except the ``*_wire`` ones.
+The rule, checked from the source by ``tests/test_code_shape.py``: no module of the five
+packages other than this one multiplies or divides by 10, 0.1, :data:`MM_PER_CM`,
+:data:`DDEG_PER_DEG`, 180/pi or pi/180, or calls math/numpy ``radians``, ``degrees``,
+``deg2rad``, ``rad2deg``; a factor of ten that is no unit (a count, a decade) is a named
+constant where it is used.
+
+Shapes: the language/internal functions (``cm_to_mm`` .. ``rad_to_deg``) take a float or a
+numpy array of any shape and return the same kind and shape, elementwise; each keeps the exact
+arithmetic its callers had before (``x * 10.0``, ``x / 10.0``, ``math.radians``, so results
+stay bit for bit). The ``*_wire`` functions take and return scalars.
 """
 
 from __future__ import annotations
@@ -27,6 +39,10 @@ MM_PER_CM = 10.0
 """Millimetres in a centimetre."""
 DDEG_PER_DEG = 10.0
 """Wire angle units (0.1 degree) in a degree."""
+UM_PER_MM = 1000.0
+"""Micrometres (the Y answer's position unit) in a millimetre."""
+URAD_PER_RAD = 1e6
+"""Microradians (the Y answer's angle unit) in a radian."""
 
 Pose = tuple[float, float, float]
 """(x_mm, y_mm, theta_rad)."""
@@ -38,24 +54,24 @@ F = TypeVar("F", float, np.ndarray)
 
 
 def cm_to_mm(x_cm: F) -> F:
-    """A length in cm, in mm."""
+    """A length in cm (float or array, any shape), in mm (the same shape)."""
     return x_cm * MM_PER_CM
 
 
 def mm_to_cm(x_mm: F) -> F:
-    """A length in mm, in cm."""
+    """A length in mm (float or array, any shape), in cm (the same shape)."""
     return x_mm / MM_PER_CM
 
 
 def deg_to_rad(theta_deg: F) -> F:
-    """An angle in degrees, in radians."""
+    """An angle in degrees (float or array, any shape), in radians (the same shape)."""
     if isinstance(theta_deg, np.ndarray):
         return np.radians(theta_deg)
     return math.radians(theta_deg)
 
 
 def rad_to_deg(theta_rad: F) -> F:
-    """An angle in radians, in degrees."""
+    """An angle in radians (float or array, any shape), in degrees (the same shape)."""
     if isinstance(theta_rad, np.ndarray):
         return np.degrees(theta_rad)
     return math.degrees(theta_rad)
@@ -105,6 +121,26 @@ def heading_to_wire(theta_rad: float) -> int:
 def wire_to_rad(value_ddeg: int) -> float:
     """int16 in 0.1 degree -> radians."""
     return math.radians(value_ddeg / DDEG_PER_DEG)
+
+
+def mm_to_wire_um(value_mm: float) -> int:
+    """mm -> micrometres, rounded (the Y answer; the caller clamps to int32)."""
+    return round(value_mm * UM_PER_MM)
+
+
+def wire_um_to_mm(value_um: int) -> float:
+    """Micrometres (the Y answer) -> mm."""
+    return value_um / UM_PER_MM
+
+
+def rad_to_wire_urad(theta_rad: float) -> int:
+    """radians -> microradians, rounded, not wrapped (the Y answer; the caller clamps)."""
+    return round(theta_rad * URAD_PER_RAD)
+
+
+def wire_urad_to_rad(value_urad: int) -> float:
+    """Microradians (the Y answer) -> radians."""
+    return value_urad / URAD_PER_RAD
 
 
 def speed_to_wire(speed_mm_s: float) -> int:
