@@ -29,7 +29,7 @@ def workbench(workbench_cli):
 
 def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path, workbench):
     done = workbench("trial", "all", "--n", "3", "--seed", "5", "--json", "--no-ablation",
-                     "--out", str(tmp_path))
+                     "--no-figures", "--out", str(tmp_path))
     assert done.returncode == 0, done.stderr
     report = json.loads(done.stdout)
     assert list(report) == ["straight", "left-turn", "u-turn", "lane-change"]
@@ -42,10 +42,19 @@ def test_json_prints_one_object_keyed_by_maneuver_with_the_six_measures(tmp_path
             assert lo <= entry[err]["mean"] <= hi
             assert entry[err]["mae"] <= entry[err]["max"]
     assert "runs" not in done.stderr  # no progress bar with --json
+    # --no-figures: the text files and no picture, and the report says why it has none
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "trial-all.csv", "trial-all.html", "trial-all.json", "trial-all.md"]
+    md = (tmp_path / "trial-all.md").read_text()
+    assert "## Figures\n\nNot drawn: the trial ran with `--no-figures`" in md
+    assert ".png" not in md and ".png" not in (tmp_path / "trial-all.html").read_text()
+    assert json.loads((tmp_path / "trial-all.json").read_text()) == json.loads(
+        json.dumps(report))
 
 
 def test_the_same_seed_gives_the_same_numbers_and_another_seed_others(tmp_path, workbench):
-    args = ("trial", "straight", "--n", "4", "--json", "--no-ablation", "--out", str(tmp_path))
+    args = ("trial", "straight", "--n", "4", "--json", "--no-ablation", "--no-figures",
+            "--out", str(tmp_path))
     a = json.loads(workbench(*args, "--seed", "7").stdout)
     c = json.loads(workbench(*args, "--seed", "8").stdout)
     # the same seed again, run by the library in this process without a pool (no figures
@@ -100,8 +109,8 @@ def test_more_runs_than_the_wear_model_holds_steady_warn_before_the_runs(tmp_pat
     f = trial_forecast(load_profile(soft), ("straight",), 15)
     assert not f.steady and f.steady_runs is not None and f.steady_runs < 15
     done = CliRunner().invoke(app, ["trial", "straight", "--n", "15", "--seed", "1", "--json",
-                                    "--no-ablation", "--out", str(tmp_path), "--profile",
-                                    str(soft)])
+                                    "--no-ablation", "--no-figures", "--out", str(tmp_path),
+                                    "--profile", str(soft)])
     assert done.exit_code == 0, done.stderr
     first = done.stderr.splitlines()[0]
     assert first.startswith(f"workbench: warning: --n 15: the wheels of profile 'paper' lose "
@@ -135,8 +144,8 @@ def test_save_writes_a_recording_with_every_run_on_the_run_timeline(tmp_path, wo
     import rerun.chunk as rc
 
     rrd = tmp_path / "t.rrd"
-    done = workbench("trial", "u-turn", "--n", "3", "--no-ablation", "--out", str(tmp_path),
-                     "--save", str(rrd))
+    done = workbench("trial", "u-turn", "--n", "3", "--no-ablation", "--no-figures", "--out",
+                     str(tmp_path), "--save", str(rrd))
     assert done.returncode == 0, done.stderr
     store = rc.RrdReader(str(rrd)).store()
     paths = store.schema().entity_paths()
@@ -160,7 +169,8 @@ def test_on_the_emulator_the_end_pose_is_read_through_its_true_pose_query(tmp_pa
         url = serve.stdout.readline().strip()
         assert url.startswith("socket://")
         done = workbench("trial", "straight", "--n", "1", "--robot", f"1=serial:{url}",
-                         "--json", "--out", str(tmp_path), "--dialect", "checked")
+                         "--json", "--no-figures", "--out", str(tmp_path), "--dialect",
+                         "checked")
     finally:
         serve.terminate()
         serve.wait(timeout=10)
@@ -190,7 +200,7 @@ def test_a_terminal_gets_a_progress_bar_on_stderr(tmp_path):
     try:
         done = subprocess.run(
             [sys.executable, "-c", "from workbench.cli import main; main()", "trial",
-             "straight", "--n", "3", "--no-ablation", "--out", str(tmp_path)],
+             "straight", "--n", "3", "--no-ablation", "--no-figures", "--out", str(tmp_path)],
             cwd=ROOT, stdout=slave, stderr=subprocess.PIPE, text=True, timeout=120)
         os.set_blocking(master, False)
         shown = os.read(master, 65536).decode()
@@ -200,6 +210,7 @@ def test_a_terminal_gets_a_progress_bar_on_stderr(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "trial" in done.stderr and "3/3 runs" in done.stderr  # rich's bar
     assert "straight" in shown  # the table went to the terminal
+    assert "figures: not drawn (--no-figures)" in shown
 
 
 def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_path, workbench):
@@ -210,7 +221,7 @@ def test_a_robot_without_the_true_pose_query_asks_for_the_typed_end_pose(tmp_pat
     try:
         url = serve.stdout.readline().strip()
         done = workbench("trial", "straight", "--n", "1", "--robot", f"1=serial:{url}",
-                         "--json", "--out", str(tmp_path),
+                         "--json", "--no-figures", "--out", str(tmp_path),
                          input="\nnot a pose\n45.2 0.1 0.5\n")
     finally:
         serve.terminate()

@@ -77,8 +77,8 @@ def _cli(*args: str):
 
 
 def test_the_cli_on_the_batch_engine_prints_the_scalar_robots_statistics(tmp_path):
-    batch = _cli("straight", "--n", "5", "--json", "--no-ablation", "--engine", "batch",
-                 "--out", str(tmp_path))
+    batch = _cli("straight", "--n", "5", "--json", "--no-ablation", "--no-figures", "--engine",
+                 "batch", "--out", str(tmp_path))
     assert batch.exit_code == 0, batch.output
     scalar = run_trial_set(PAPER, ("straight",), 5, 0, ablation=False, workers=1,
                            engine="scalar")

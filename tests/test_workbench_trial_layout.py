@@ -43,8 +43,8 @@ def test_placement_undoes_a_maneuver_start_that_is_not_the_origin():
 
 def test_a_trial_in_the_corridor_runs_and_records_the_room(tmp_path, workbench):
     rrd = tmp_path / "t.rrd"
-    done = workbench("trial", "straight", "--n", "3", "--no-ablation", "--json", "--layout",
-                     CORRIDOR, "--out", str(tmp_path), "--save", str(rrd))
+    done = workbench("trial", "straight", "--n", "3", "--no-ablation", "--no-figures", "--json",
+                     "--layout", CORRIDOR, "--out", str(tmp_path), "--save", str(rrd))
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)["straight"]["n"] == 3
     import rerun.chunk as rc
@@ -56,8 +56,8 @@ def test_a_trial_in_the_corridor_runs_and_records_the_room(tmp_path, workbench):
 
 def test_a_pillar_in_the_way_fails_the_run_with_its_number_and_the_trial_reports_it(
         tmp_path, workbench):
-    done = workbench("trial", "lane-change", "--n", "1", "--no-ablation", "--layout", CORRIDOR,
-                     "--out", str(tmp_path))
+    done = workbench("trial", "lane-change", "--n", "1", "--no-ablation", "--no-figures",
+                     "--layout", CORRIDOR, "--out", str(tmp_path))
     assert done.returncode == 1  # nothing of the lane change was measured
     assert "warning: lane-change run 0 failed and is left out: the robot did not come to rest" \
         in done.stderr and "OBSTACLE" in done.stderr

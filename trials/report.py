@@ -31,6 +31,10 @@ from trials.report_figures import figure_captions, figure_tasks
 from trials.stats import ERRORS, rounded
 from trials.trial import TrialSet
 
+NOT_DRAWN = ("Not drawn: the trial ran with `--no-figures` (the tables above, the CSV and "
+             "the JSON are complete without them).")
+"""The Figures paragraph of a report whose figures were not drawn."""
+
 LABEL = {"x_e_cm": "x_e (cm)", "y_e_cm": "y_e (cm)", "theta_e_deg": "θ_e (deg)"}
 
 
@@ -55,8 +59,9 @@ def draw_figures(ts: TrialSet, out: Path, stem: str, pool: Executor | None = Non
 
 # ---------------------------------------------------------------------- the document
 
-def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
-    """The report's content (rendered to both Markdown and HTML)."""
+def build_document(ts: TrialSet, spec: str, stem: str, figures: bool = True) -> Document:
+    """The report's content (rendered to both Markdown and HTML); ``figures`` False: the
+    report says that its figures were not drawn (``workbench trial --no-figures``)."""
     names = ts.maneuvers
     title = ("Accuracy trials of the four basic maneuvers" if len(names) > 1
              else f"Accuracy trial: {load_maneuver(names[0]).title}")
@@ -67,9 +72,12 @@ def build_document(ts: TrialSet, spec: str, stem: str) -> Document:
     _failures(doc, ts)
     _measures(doc, ts)
     doc.h(2, "Figures")
-    doc.p("Each figure is a PNG with an SVG of the same name beside it.")
-    for src, alt in figure_captions(ts, stem):
-        doc.img(src, alt)
+    if figures:
+        doc.p("Each figure is a PNG with an SVG of the same name beside it.")
+        for src, alt in figure_captions(ts, stem):
+            doc.img(src, alt)
+    else:
+        doc.p(NOT_DRAWN)
     if ts.ablation:
         _ablation(doc, ts)
     doc.h(2, "Files")
@@ -238,30 +246,36 @@ def summary_json(ts: TrialSet) -> dict[str, Any]:
 
 
 def write_reports(ts: TrialSet, out: Path, spec: str, pool: Executor | None = None,
-                  while_plotting: Callable[[], None] | None = None) -> list[Path]:
+                  while_plotting: Callable[[], None] | None = None,
+                  figures: bool = True) -> list[Path]:
     """Write every file of the report into ``out`` (created); returns them, the Markdown
-    report first. With a ``pool`` the plots are drawn there while this process writes the
-    text files and then calls ``while_plotting`` (e.g. to write a recording)."""
+    report first (Markdown, HTML, CSV, JSON, then the figures). With a ``pool`` the plots
+    are drawn there while this process writes the text files and then calls
+    ``while_plotting`` (e.g. to write a recording). ``figures`` False: no figure is drawn
+    (the report says so); the text files are the same but for that paragraph."""
     out.mkdir(parents=True, exist_ok=True)
     stem = stem_for(spec)
     futures = None
-    if pool is not None:
+    if pool is not None and figures:
         futures = [pool.submit(fn, *args) for fn, args in figure_tasks(ts, out, stem)]
     csv = out / f"{stem}.csv"
     write_atomic(csv, ts.frame.to_csv(index=False, float_format="%.6f", lineterminator="\n"),
                  TrialError)
     js = out / f"{stem}.json"
     write_atomic(js, json.dumps(summary_json(ts), indent=1) + "\n", TrialError)
-    doc = build_document(ts, spec, stem)
+    doc = build_document(ts, spec, stem, figures)
     md = out / f"{stem}.md"
     write_atomic(md, to_markdown(doc), TrialError)
     page = out / f"{stem}.html"
     write_atomic(page, to_html(doc), TrialError)
     if while_plotting is not None:
         while_plotting()
-    figures = ([f for fut in futures for f in fut.result()] if futures is not None
-               else draw_figures(ts, out, stem))
-    return [md, page, csv, js, *figures]
+    if not figures:
+        return [md, page, csv, js]
+    drawn = ([f for fut in futures for f in fut.result()] if futures is not None
+             else draw_figures(ts, out, stem))
+    return [md, page, csv, js, *drawn]
 
 
-__all__ = ["PAPER_TABLE2", "draw_figures", "stem_for", "summary_json", "write_reports"]
+__all__ = ["NOT_DRAWN", "PAPER_TABLE2", "draw_figures", "stem_for", "summary_json",
+           "write_reports"]

@@ -138,6 +138,9 @@ def trial(
         "docs/robot.md), scalar (one SimRobot per run) or batch (the kernel, or an error). "
         "The runs are the same on every engine.")] = "auto",
     dialect: DialectOption = DialectName.paper,
+    figures: Annotated[bool, typer.Option(
+        "--figures/--no-figures", help="Draw the figures (PNG and SVG); --no-figures writes "
+        "the tables, CSV and JSON only, in a fraction of the time.")] = True,
 ) -> None:
     """Run MANEUVER n times, compare the end-point errors with the paper's Table 2, and write
     the reports into --out."""
@@ -162,7 +165,7 @@ def trial(
     try:
         if spec == "sim":
             _warn_wear(profile, n, maneuver)
-        ts, files = _trial(invocation, spec, out, save, progress, engine)
+        ts, files = _trial(invocation, spec, out, save, progress, engine, figures)
     except (TrialError, RobotError) as exc:
         raise fail(str(exc)) from None
     except OSError as exc:
@@ -177,7 +180,8 @@ def trial(
         typer.echo(f"report: {files[0]} and {files[1]}")
         typer.echo(f"runs: {files[2]}; statistics: {files[3]}")
         pngs = [str(p) for p in files[4:] if p.suffix == ".png"]
-        typer.echo(f"figures (an SVG beside each PNG): {', '.join(pngs)}")
+        typer.echo(f"figures (an SVG beside each PNG): {', '.join(pngs)}" if figures
+                   else "figures: not drawn (--no-figures)")
         if save is not None:
             typer.echo(f"recording: {save} (open with: workbench view {save})")
         line = verdict_line(ts)
@@ -189,7 +193,7 @@ def trial(
 
 
 def _trial(inv: Invocation, spec: str, out: Path, save: Path | None, progress: bool,
-           engine: str = "auto") -> tuple[TrialSet, list[Path]]:
+           engine: str = "auto", figures: bool = True) -> tuple[TrialSet, list[Path]]:
     from robot.profile import load_profile
     from trials.batch import make_pool
     from trials.maneuvers import resolve_names
@@ -232,7 +236,8 @@ def _trial(inv: Invocation, spec: str, out: Path, save: Path | None, progress: b
 
                 save_recording(ts, save, maneuver, room=room[:2] if room else None)
 
-        files = write_reports(ts, out, maneuver, pool=pool, while_plotting=record)
+        files = write_reports(ts, out, maneuver, pool=pool, while_plotting=record,
+                              figures=figures)
     return ts, files
 
 
