@@ -29,15 +29,14 @@ def test_a_run_held_by_an_obstacle_is_recorded_as_failed_not_raised():
     assert run.trace is not None  # its path so far is kept
 
 
-def test_the_trial_goes_on_and_the_report_counts_and_lists_the_failures(tmp_path: Path,
-                                                                         monkeypatch):
-    monkeypatch.setattr("trials.simrun.MAX_RUN_S", 8.0)  # in this process: workers=1
+def test_the_trial_goes_on_and_the_report_counts_and_lists_the_failures(tmp_path: Path):
     ts = run_trial_set(load_profile("paper"), ["straight", "u-turn"], 3, 0, ablation=False,
-                       workers=1, obstacles={"straight": WALL})
+                       workers=1, obstacles={"straight": WALL}, max_s=8.0)
     assert [r.run for r in ts.failures] == [0, 1, 2]
     assert {r.maneuver for r in ts.failures} == {"straight"}
     assert ts.summary["straight"]["n"] == 0 and ts.summary["u-turn"]["n"] == 3
     assert [f["run"] for f in ts.summary["straight"]["failed"]] == [0, 1, 2]
+    assert all("did not come to rest within 8 s" in (r.failure or "") for r in ts.failures)
     assert ts.summary["u-turn"]["failed"] == []
     assert math.isnan(ts.summary["straight"]["x_e_cm"]["mean"])
     assert ts.summary["u-turn"]["x_e_cm"]["std"] > 0

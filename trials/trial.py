@@ -13,7 +13,7 @@ from robot.profile import RobotProfile
 from trials.ablation import SOURCES, ablation_jobs, ablation_label, expand
 from trials.batch import Job, Progress, run_jobs
 from trials.provenance import Invocation, RobotRecord, command_line, simulated_record
-from trials.simrun import RunResult
+from trials.simrun import MAX_RUN_S, RunResult
 from trials.stats import runs_frame, summarize
 from trials.wearplan import trial_driven
 
@@ -78,17 +78,18 @@ def run_trial_set(profile: RobotProfile, maneuvers: Sequence[str], n: int, seed:
                   record_first: int = PLOTTED_RUNS, pool: ProcessPoolExecutor | None = None,
                   workers: int | None = None, progress: Progress | None = None,
                   obstacles: Mapping[str, Obstacles] | None = None,
-                  engine: str = "auto") -> TrialSet:
+                  engine: str = "auto", max_s: float = MAX_RUN_S) -> TrialSet:
     """Run ``n`` simulated runs of each maneuver (and the ablation), all in one batch
     (``trials.batch.run_jobs``: the lockstep kernel where it covers them, ``engine``), and
     summarize them. ``obstacles`` (by maneuver, in its frame) is what the sonar sees in the
-    main runs; the ablation runs on open floor."""
+    main runs; the ablation runs on open floor. ``max_s``: simulated seconds a main run may
+    wait for rest before it is recorded as failed (:data:`trials.simrun.MAX_RUN_S`)."""
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n}")
     names = tuple(maneuvers)
     seen = obstacles or {}
     driven = trial_driven(profile, names, n)  # one robot drives the maneuvers in turn
-    jobs = [Job(name, profile, name, n, seed, record_first, seen.get(name),
+    jobs = [Job(name, profile, name, n, seed, record_first, seen.get(name), max_s=max_s,
                 driven_m=driven[name][0], run_m=driven[name][1]) for name in names]
     abl_n = min(n, ABLATION_MAX_N) if ablation else 0
     if ablation:
