@@ -1,5 +1,6 @@
-"""Shared test set-up: no analytics from rerun, the repository root on sys.path, and one
-deterministic hypothesis profile (docs/engineering.md, "Suite-time budget")."""
+"""Shared test set-up: no analytics from rerun, the repository root on sys.path, bytecode
+caches written, and one deterministic hypothesis profile (docs/engineering.md, "Suite-time
+budget")."""
 
 from __future__ import annotations
 
@@ -24,6 +25,14 @@ os.environ.setdefault("RERUN_ANALYTICS", "false")
 # where SIGINT is not ignored, so give the suite's processes the handler a terminal would.
 if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
+
+# Bytecode caches are written even where PYTHONDONTWRITEBYTECODE is set (some shells and
+# containers set it): each of the four xdist workers would otherwise compile every changed
+# module and rewrite every changed test module's asserts again on every run, and so would
+# each `workbench` subprocess (about 0.6 CPU s per worker's collection here). __pycache__/
+# is ignored by git.
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 # Property tests draw the same examples on every run and machine (CI, xdist workers, a
 # laptop): a failure seen once is seen again. HYPOTHESIS_PROFILE=explore draws fresh ones.
