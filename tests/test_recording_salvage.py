@@ -99,18 +99,31 @@ def _rows(out: Path) -> list[dict[str, str]]:
     return list(csv.DictReader(out.open())) if out.exists() else []
 
 
+@pytest.fixture(scope="module")
+def killed_rows(killed_recording, tmp_path_factory) -> list[dict[str, str]]:
+    """The killed run's whole table, read once for the module through the reader that
+    ``replay --csv`` uses (the command itself is tested on it below)."""
+    from workbench.recording import isolated
+
+    out = tmp_path_factory.mktemp("killed-csv") / "all.csv"
+    isolated.write_csv(killed_recording, out)
+    return _rows(out)
+
+
 def test_a_killed_runs_recording_is_replayed_with_a_warning(killed_recording, tmp_path,
-                                                           replay_csv):
+                                                           replay_csv, killed_rows):
     done, rows = replay_csv(killed_recording, tmp_path / "killed.csv")
     assert done.returncode == 0, done.stderr
     assert "workbench: warning: " in done.stderr and "killed" in done.stderr
     assert "Traceback" not in done.stderr and "RerunWarning" not in done.stderr
     times = np.array([float(r["time_s"]) for r in rows])
     assert len(rows) > 1000 and (np.diff(times) > 0).all()
+    assert rows == killed_rows  # the command writes what its reader reads
 
 
 def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_recording,
-                                                                     tmp_path, replay_csv):
+                                                                     tmp_path, replay_csv,
+                                                                     killed_rows):
     data = killed_recording.read_bytes()
     # cut in the middle of the second telemetry batch (not at a fixed fraction of the file:
     # a batch is about 1 MB, and where the kill fell decides how many were written)
@@ -125,7 +138,7 @@ def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_reco
     done, rows = replay_csv(cut, tmp_path / "cut.csv")
     assert done.returncode == 0, done.stderr
     assert "ends in the middle of a message" in done.stderr
-    _, all_rows = replay_csv(killed_recording, tmp_path / "all.csv")
+    all_rows = killed_rows
     assert 100 < len(rows) < len(all_rows)
     # what was read is what was recorded; an entity whose last batch was cut off is blank
     # in the last rows (its values arrive in batches of ticks, not with every tick)
