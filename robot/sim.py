@@ -18,7 +18,7 @@ from robot.profile import RobotProfile
 from robot.sonar import cast_beam, cast_cone
 from robot.sonar_ring import cast_cones, heeded
 from robot.status import PoseReport
-from robot.telemetry import Telemetry
+from robot.telemetry import ROW, Telemetry
 from robot.units import deg_to_rad
 
 if TYPE_CHECKING:
@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 NAN = math.nan
 INF = math.inf
+_pack = ROW.pack
 
 REST_ROW_PERIOD_S = 1.0
 """While a robot's wheels take no pulses and nothing else about it changes (poses, wheel
@@ -84,6 +85,7 @@ class SimRobot:
         """Where the body was truly put down (the placement error's draw)."""
         self.plant = Plant(profile, self.rng, self.placed_pose, driven_m)
         self.telemetry = Telemetry() if record else None
+        self._inbox = self.telemetry.inbox if self.telemetry is not None else []
         self.first_contact: Contact | None = None
         """The first contact of the body with an obstacle (None: it never touched one)."""
         self.last_contact: Contact | None = None
@@ -100,7 +102,7 @@ class SimRobot:
         self.rest_row_period_s = rest_row_period_s
         self._rest_state: tuple[object, ...] | None = None  # what an unchanged row repeats
         self._rest_row_time_s = -INF  # time of the last row kept while at rest
-        self._held_row: tuple[float, ...] | None = None  # the last row left out at rest
+        self._held_row: bytes | None = None  # the last row left out at rest (packed)
 
     # ------------------------------------------------------------------ commands
 
@@ -166,41 +168,55 @@ class SimRobot:
             self.telemetry.note_contact(dated)
 
     def _record(self, true: Pose, pulses_left: float, pulses_right: float) -> None:
-        """Append this tick's telemetry row, or hold it back while at rest and unchanged
-        (:data:`REST_ROW_PERIOD_S`)."""
+        """Append this tick's telemetry row (``robot.telemetry.STORED``, packed at once), or
+        hold it back while at rest and unchanged (:data:`REST_ROW_PERIOD_S`). The row takes
+        what the executive holds: its path frame by number and the temporary target in its
+        path frame (``Executive._aim``); the telemetry computes the path pose and the
+        target in the reference frame when read, for all rows at once."""
         ex, plant, telemetry = self.executive, self.plant, self.telemetry
         assert telemetry is not None
-        target = ex.target
-        path = ex.path_pose
+        inbox = self._inbox
+        frame = telemetry.frame_number(ex.frame)
+        aim = ex._aim
+        if aim is None:
+            aim_x = aim_y = NAN
+            aim_frame = -1
+        else:
+            aim_x, aim_y, seg = aim
+            aim_frame = telemetry.frame_number(seg.frame)
+        status, seq, depth = ex.status_word, ex.active_seq, len(ex.fifo)
         echo, sensor = self._echo, self._sensor
-        row = (
+        row = _pack(
             ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
-            path[0], path[1], path[2],
-            target[0] if target else NAN, target[1] if target else NAN,
+            frame, aim_x, aim_y, aim_frame,
             ex.cmd_left_mm_s, ex.cmd_right_mm_s,
             plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
-            float(ex.status_word), float(ex.active_seq), float(len(ex.fifo)),
-            self._sonar_early, self._sonar_range, echo[0], echo[1],
-            sensor[0], sensor[1],
+            status, seq, depth,
+            self._sonar_early, self._sonar_range, echo[0], echo[1], sensor[0], sensor[1],
         )
         if pulses_left or pulses_right:  # moving: every tick
-            state = None
-        else:
-            state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, path, target, ex.cmd_left_mm_s,
-                     ex.cmd_right_mm_s, ex.status_word, ex.active_seq, len(ex.fifo),
-                     math.isfinite(self._sonar_range))
-            if state == self._rest_state:
-                if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
-                    self._held_row = row
-                    return
-                self._rest_row_time_s = ex.time_s
+            if self._held_row is not None:
+                inbox.append(self._held_row)
                 self._held_row = None
-                telemetry.append(row)
+            inbox.append(row)
+            self._rest_state = None
+            self._rest_row_time_s = ex.time_s
+            return
+        state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, frame, aim_x, aim_y, aim_frame,
+                 ex.cmd_left_mm_s, ex.cmd_right_mm_s, status, seq, depth,
+                 math.isfinite(self._sonar_range))
+        if state == self._rest_state:
+            if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
+                self._held_row = row
                 return
-        if self._held_row is not None:
-            telemetry.append(self._held_row)
+            self._rest_row_time_s = ex.time_s
             self._held_row = None
-        telemetry.append(row)
+            inbox.append(row)
+            return
+        if self._held_row is not None:
+            inbox.append(self._held_row)
+            self._held_row = None
+        inbox.append(row)
         self._rest_state = state
         self._rest_row_time_s = ex.time_s
 

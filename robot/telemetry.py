@@ -1,22 +1,32 @@
 """Per-tick telemetry in columns: numpy arrays, not a Python object per tick. (Which ticks
 are kept is the robot's choice: ``robot.sim`` keeps one a second while a robot rests.)
 
-Each row is packed at once into the bytes of ``WIDTH`` float64 values (``struct``, about 0.15
-us a row, against 0.9 us for a list of floats turned into an array later), staged in one
-``bytearray`` and sealed into float64 blocks of ``BLOCK_ROWS`` rows; :meth:`Telemetry.columns`
-gives a dict of 1-D arrays by column name.
+A tick's row is kept as it is cheapest to take from the robot (:data:`STORED`): the values
+the robot holds, with its path frame as a number into the frames noted so far
+(:meth:`Telemetry.frame_number`), and the temporary target in that frame. Each row is packed
+at once into the bytes of float64 values (``struct``, about 0.15 us) and staged in a list
+(:attr:`Telemetry.inbox`: a bare ``list.append``); when read, the staged rows are sealed into
+float64 blocks of ``BLOCK_ROWS`` rows. Reading
+(:meth:`Telemetry.table`, :meth:`Telemetry.columns`) gives the columns of :data:`COLUMNS`,
+the path-frame pose and the target computed for all rows at once from the frames, with the
+same floating-point operations in the same order as ``Executive.path_pose`` and
+``Executive.target`` (bit for bit; tests/test_robot_telemetry.py).
 """
 
 from __future__ import annotations
 
+import math
 import struct
 from collections import deque
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robot.frames import TWO_PI
+
 if TYPE_CHECKING:
     from robot.contact import Contact
+    from robot.frames import Pose
 
 COLUMNS: tuple[str, ...] = (
     "time_s",
@@ -35,14 +45,37 @@ COLUMNS: tuple[str, ...] = (
 ``sonar_x/y`` are NaN when there is no temporary target or no echo; sonar ranges are inf when
 nothing echoes. ``sonar_early_mm`` is the reading 5 ms into the period, ``sonar_range_mm``
 the one at its end (of a ring, the nearest echo of the sonars the stop rule heeds), whose
-echo point is ``echo_*`` and whose sonar stood at ``sonar_x/y_mm``.
-Angles are not wrapped (they are continuous over the run)."""
+echo point is ``echo_*`` and whose sonar stood at ``sonar_x/y_mm``. ``path_*`` is the
+dead-reckoned pose in the path frame, theta wrapped to [-pi, pi).
+Angles are not wrapped otherwise (they are continuous over the run)."""
 
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
 WIDTH = len(COLUMNS)
+
+STORED: tuple[str, ...] = (
+    "time_s",
+    "true_x_mm", "true_y_mm", "true_theta_rad",
+    "est_x_mm", "est_y_mm", "est_theta_rad",
+    "frame", "aim_x_mm", "aim_y_mm", "aim_frame",
+    "cmd_left_mm_s", "cmd_right_mm_s",
+    "actual_left_mm_s", "actual_right_mm_s",
+    "pulses_left", "pulses_right",
+    "status", "active_seq", "fifo_depth",
+    "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm",
+    "sonar_x_mm", "sonar_y_mm",
+)
+"""A row as :meth:`Telemetry.append` takes it: the columns of :data:`COLUMNS` but for the
+path pose and the target, and instead ``frame``, the number of the path frame
+(:meth:`Telemetry.frame_number`), ``aim_x/y_mm``, the temporary target in the frame numbered
+``aim_frame`` (NaN, and -1, when there is none)."""
+
+STORED_INDEX = {name: i for i, name in enumerate(STORED)}
+STORED_WIDTH = len(STORED)
+_COPIED = [(INDEX[n], STORED_INDEX[n]) for n in COLUMNS if n in STORED_INDEX]
+
 BLOCK_ROWS = 4096
-ROW = struct.Struct(f"={WIDTH}d")
-"""One row as bytes: ``WIDTH`` native float64 values, the memory layout of a numpy row."""
+ROW = struct.Struct(f"={STORED_WIDTH}d")
+"""One stored row as bytes: native float64 values, the memory layout of a numpy row."""
 BLOCK_BYTES = BLOCK_ROWS * ROW.size
 CONTACTS_KEPT = 1000
 """Contacts a telemetry keeps (the newest; :attr:`Telemetry.contact_count` counts them all)."""
@@ -51,21 +84,37 @@ CONTACTS_KEPT = 1000
 class Telemetry:
     """A growing table with the columns of :data:`COLUMNS`.
 
-    Full blocks of ``BLOCK_ROWS`` rows are sealed as float64 arrays; the rows after the last
-    full block stay staged as packed bytes. Reading rows from ``start`` on copies only the blocks
-    that hold them, so a recorder that reads the new rows every few hundred ticks costs time
-    in proportion to what is new, not to the whole session.
+    Full blocks of ``BLOCK_ROWS`` rows are sealed as float64 arrays when the table is read
+    (or measured); the rows after the last full block stay staged as packed rows. Reading
+    rows from ``start`` on copies only the blocks that hold them, so a recorder that reads
+    the new rows every few hundred ticks costs time in proportion to what is new, not to
+    the whole session.
     """
 
     def __init__(self) -> None:
         self._sealed: list[np.ndarray] = []
-        self._staged = bytearray()
-        self._rows = 0
+        self._staged: list[bytes] = []  # packed rows after the sealed ones
         self._released = 0  # rows at the start whose blocks were let go (release)
+        self._frames: list[tuple[float, float, float, float, float]] = []
+        self._last_frame: Pose | None = None  # the frame numbered last, and its number
+        self._last_number = -1
         self.contacts: deque[Contact] = deque(maxlen=CONTACTS_KEPT)
         """The body's contacts with obstacles (``robot.contact.Contact``), oldest first: an
         event beside the rows, not a column (a contact is rare)."""
         self.contact_count = 0
+
+    def frame_number(self, frame: Pose) -> int:
+        """The number of path frame ``frame`` (x_mm, y_mm, theta_rad in the reference frame)
+        for the rows' ``frame`` and ``aim_frame``: the last number again when ``frame`` is
+        the very object numbered last (a robot keeps its frame while it tracks a path), else
+        a new one. Its cosine and sine are ``math.cos`` and ``math.sin`` of theta, as the
+        executive takes them."""
+        if frame is self._last_frame:
+            return self._last_number
+        x, y, theta = frame
+        self._frames.append((x, y, theta, math.cos(theta), math.sin(theta)))
+        self._last_frame, self._last_number = frame, len(self._frames) - 1
+        return self._last_number
 
     def note_contact(self, contact: Contact) -> None:
         """Keep one contact (dated: ``contact.time_s`` on the robot's clock)."""
@@ -80,34 +129,74 @@ class Telemetry:
         return list(self.contacts)[-min(new, len(self.contacts)):]
 
     def append(self, row: tuple[float, ...]) -> None:
-        """Add one row (a tuple of ``WIDTH`` numbers in column order: floats, or ints and
-        bools, which are stored as their float64 values)."""
-        self._staged += _pack(*row)
-        self._rows += 1
-        if len(self._staged) >= BLOCK_BYTES:
-            self._sealed.append(_unpack(self._staged))
-            self._staged = bytearray()
+        """Add one row: ``STORED_WIDTH`` numbers in the order of :data:`STORED` (floats, or
+        ints, stored as their float64 values)."""
+        self._staged.append(_pack(*row))
+
+    @property
+    def inbox(self) -> list[bytes]:
+        """The list a robot's tick appends its rows to, packed with :data:`ROW` (a bare
+        ``list.append``, about 40 ns; the rows are sealed into blocks when read). The same
+        list for the telemetry's life, also in a deep copy of its holder."""
+        return self._staged
+
+    def _seal(self) -> None:
+        staged = self._staged
+        while len(staged) >= BLOCK_ROWS:
+            self._sealed.append(_unpack(staged[:BLOCK_ROWS]))
+            del staged[:BLOCK_ROWS]
 
     def __len__(self) -> int:
-        return self._rows
+        self._seal()
+        return self._released + BLOCK_ROWS * len(self._sealed) + len(self._staged)
 
-    def table(self, start: int = 0) -> np.ndarray:
-        """Rows from ``start`` on, as an (n, WIDTH) float64 array (a new array). Rows let go
-        by :meth:`release` are not there any more: the table then starts at the first kept
-        row."""
+    def stored(self, start: int = 0) -> np.ndarray:
+        """Rows from ``start`` on as stored, (n, STORED_WIDTH) float64 (a new array)."""
+        self._seal()
         start = max(self._released, start) - self._released
         first_block = min(start // BLOCK_ROWS, len(self._sealed))
         parts = self._sealed[first_block:]
         if self._staged:
             parts.append(_unpack(self._staged))
         if not parts:
-            return np.empty((0, WIDTH))
+            return np.empty((0, STORED_WIDTH))
         return np.concatenate(parts)[start - first_block * BLOCK_ROWS:]
+
+    def table(self, start: int = 0) -> np.ndarray:
+        """Rows from ``start`` on, as an (n, WIDTH) float64 array of :data:`COLUMNS` (a new
+        array). Rows let go by :meth:`release` are not there any more: the table then starts
+        at the first kept row."""
+        return self._derive(self.stored(start))
+
+    def _derive(self, raw: np.ndarray) -> np.ndarray:
+        """The :data:`COLUMNS` of stored rows: copied, and the path pose and the target from
+        the frames (``Executive.path_pose`` and ``Executive.target``, on arrays)."""
+        out = np.empty((len(raw), WIDTH))
+        for to, frm in _COPIED:
+            out[:, to] = raw[:, frm]
+        if not len(raw):
+            return out
+        frames = np.array(self._frames).reshape(-1, 5)
+        s = STORED_INDEX
+        fx, fy, ft, fc, fs = frames[raw[:, s["frame"]].astype(np.intp)].T
+        dx, dy = raw[:, s["est_x_mm"]] - fx, raw[:, s["est_y_mm"]] - fy
+        out[:, INDEX["path_x_mm"]] = fc * dx + fs * dy
+        out[:, INDEX["path_y_mm"]] = -fs * dx + fc * dy
+        out[:, INDEX["path_theta_rad"]] = np.remainder(
+            raw[:, s["est_theta_rad"]] - ft + math.pi, TWO_PI) - math.pi
+        aim = raw[:, s["aim_frame"]].astype(np.intp)
+        ax, ay, _, ac, as_ = frames[np.maximum(aim, 0)].T
+        xd, yd = raw[:, s["aim_x_mm"]], raw[:, s["aim_y_mm"]]  # NaN without a target
+        out[:, INDEX["target_x_mm"]] = ax + ac * xd - as_ * yd
+        out[:, INDEX["target_y_mm"]] = ay + as_ * xd + ac * yd
+        return out
 
     def release(self, before: int) -> None:
         """Let go of the sealed blocks whose rows all lie before row ``before`` (a consumer,
         the recorder, has streamed them out), so that a long session's telemetry does not
-        grow without bound. Row numbers and ``len`` stay as they were."""
+        grow without bound. Row numbers and ``len`` stay as they were. (The frames stay:
+        one per path command.)"""
+        self._seal()
         while self._sealed and self._released + BLOCK_ROWS <= before:
             del self._sealed[0]
             self._released += BLOCK_ROWS
@@ -126,9 +215,10 @@ class Telemetry:
         """An independent copy."""
         other = Telemetry()
         other._sealed = list(self._sealed)  # sealed blocks are never written again
-        other._staged = bytearray(self._staged)
-        other._rows = self._rows
+        other._staged = list(self._staged)
         other._released = self._released
+        other._frames = list(self._frames)
+        other._last_frame, other._last_number = self._last_frame, self._last_number
         other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
         other.contact_count = self.contact_count
         return other
@@ -137,6 +227,6 @@ class Telemetry:
 _pack = ROW.pack
 
 
-def _unpack(staged: bytearray) -> np.ndarray:
-    """Packed rows as a new (n, WIDTH) float64 array (a copy: the bytes go on growing)."""
-    return np.frombuffer(bytes(staged), dtype=np.float64).reshape(-1, WIDTH)
+def _unpack(packed: list[bytes]) -> np.ndarray:
+    """Packed rows as a new (n, STORED_WIDTH) float64 array (read-only)."""
+    return np.frombuffer(b"".join(packed), dtype=np.float64).reshape(-1, STORED_WIDTH)

@@ -1,17 +1,33 @@
-"""Telemetry: columns in numpy arrays, read back from any row, never aliased."""
+"""Telemetry: columns in numpy arrays, read back from any row, never aliased; the path pose
+and the target it computes when read are the executive's, bit for bit."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from robot.telemetry import BLOCK_ROWS, COLUMNS, WIDTH, Telemetry
+from robot.telemetry import (
+    BLOCK_ROWS,
+    COLUMNS,
+    INDEX,
+    STORED,
+    STORED_INDEX,
+    STORED_WIDTH,
+    Telemetry,
+)
+
+FRAMES = [(0.0, 0.0, 0.0), (1000.0, -20.0, 1.5), (-3.0, 7.0, -2.9)]
 
 
 @pytest.fixture
 def filled() -> tuple[Telemetry, np.ndarray]:
-    rows = np.arange((2 * BLOCK_ROWS + 37) * WIDTH, dtype=np.float64).reshape(-1, WIDTH)
+    """Rows of distinct numbers, their frames numbered among FRAMES (some without aim)."""
+    n = 2 * BLOCK_ROWS + 37
+    rows = np.arange(n * STORED_WIDTH, dtype=np.float64).reshape(-1, STORED_WIDTH)
     t = Telemetry()
+    numbers = [t.frame_number(f) for f in FRAMES]
+    rows[:, STORED_INDEX["frame"]] = np.array(numbers)[np.arange(n) % 3]
+    rows[:, STORED_INDEX["aim_frame"]] = np.array([-1, *numbers])[np.arange(n) % 4]
     for row in rows:
         t.append(tuple(row))
     return t, rows
@@ -22,7 +38,11 @@ def filled() -> tuple[Telemetry, np.ndarray]:
                                    10**6])
 def test_rows_from_any_start_come_back_exactly(filled, start):
     t, rows = filled
-    assert np.array_equal(t.table(start), rows[start:])
+    assert np.array_equal(t.stored(start), rows[start:])
+    table = t.table()
+    assert np.array_equal(t.table(start), table[start:], equal_nan=True)
+    for name in set(COLUMNS) & set(STORED):
+        assert np.array_equal(table[start:, INDEX[name]], rows[start:, STORED_INDEX[name]])
     assert len(t) == len(rows)
 
 
@@ -34,8 +54,58 @@ def test_columns_are_named_and_reads_do_not_alias_the_store(filled):
     cols["time_s"][0] = -1.0
     assert t.table()[0, 0] == 0.0
     copy = t.copy()
-    t.append(tuple(np.zeros(WIDTH)))
+    t.append(tuple(np.zeros(STORED_WIDTH)))
     assert len(copy) == len(rows) and len(t) == len(rows) + 1
+
+
+def test_a_frame_is_numbered_once_while_it_is_the_same_object():
+    t = Telemetry()
+    frame = (1.0, 2.0, 0.5)
+    assert t.frame_number(frame) == t.frame_number(frame) == 0
+    assert t.frame_number(tuple([1.0, 2.0, 0.5])) == 1  # another object: another number
+    assert t.frame_number(frame) == 2
+
+
+def test_path_pose_and_target_read_back_are_the_executives_bit_for_bit():
+    """Every tick of GO, GOREL, STOP and SPIN with HOLD, on the noisy paper profile: the
+    telemetry's path pose and target, computed when read from the frames, are the
+    executive's own ``path_pose`` and ``target`` of that tick, to the bit."""
+    import math
+
+    from robot import commands as c
+    from robot.profile import load_profile
+    from robot.sim import SimRobot
+
+    robot = SimRobot(load_profile("paper"), np.random.default_rng(11), rest_row_period_s=0.0)
+    ex = robot.executive
+    seen = []
+
+    def ticks(n: int) -> None:
+        for _ in range(n):
+            robot.tick()
+            target = ex.target or (math.nan, math.nan)
+            seen.append((*ex.path_pose, *target))
+
+    robot.submit(c.Logon())
+    ticks(20)
+    robot.submit(c.Go(800.0, 100.0, 0.3, -150.0))
+    robot.submit(c.GoRel(0.0, 600.0, math.pi / 2, -150.0))
+    robot.submit(c.Stop(-200.0, 900.0, 2.5))
+    ticks(300)
+    robot.submit(c.Hold())
+    ticks(150)
+    robot.submit(c.Start())
+    ticks(900)
+    robot.submit(c.Spin(-2.0))
+    robot.submit(c.GoRel(300.0, -300.0, -0.7, 0.0))
+    ticks(900)
+    cols = robot.telemetry.columns()
+    names = ("path_x_mm", "path_y_mm", "path_theta_rad", "target_x_mm", "target_y_mm")
+    want = np.array(seen)
+    assert len(cols["time_s"]) == len(want)
+    assert np.isfinite(want[:, 3]).sum() > 500 and np.isnan(want[:, 3]).sum() > 100
+    for i, name in enumerate(names):
+        assert np.array_equal(cols[name].view(np.int64), want[:, i].view(np.int64)), name
 
 
 def _drive_with_rests(rest_row_period_s: float, obstacles=None):
@@ -87,10 +157,10 @@ def test_released_blocks_are_let_go_and_the_rows_after_them_read_back_as_before(
     t, rows = filled
     t.release(BLOCK_ROWS + 5)  # the first block is all before row BLOCK_ROWS + 5
     assert t.first_row == BLOCK_ROWS and len(t) == len(rows)
-    assert np.array_equal(t.table(BLOCK_ROWS + 3), rows[BLOCK_ROWS + 3:])
-    assert np.array_equal(t.table(0), rows[BLOCK_ROWS:])  # what was let go is not there
+    assert np.array_equal(t.stored(BLOCK_ROWS + 3), rows[BLOCK_ROWS + 3:])
+    assert np.array_equal(t.stored(0), rows[BLOCK_ROWS:])  # what was let go is not there
     t.release(len(rows))  # the staged rows are never let go
     assert t.first_row == 2 * BLOCK_ROWS
-    assert np.array_equal(t.table(2 * BLOCK_ROWS), rows[2 * BLOCK_ROWS:])
+    assert np.array_equal(t.stored(2 * BLOCK_ROWS), rows[2 * BLOCK_ROWS:])
     t.append(tuple(rows[0]))
-    assert len(t) == len(rows) + 1 and np.array_equal(t.table(len(rows)), rows[:1])
+    assert len(t) == len(rows) + 1 and np.array_equal(t.stored(len(rows)), rows[:1])
