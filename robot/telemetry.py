@@ -71,7 +71,10 @@ path pose and the target, and instead ``frame``, the number of the path frame
 
 STORED_INDEX = {name: i for i, name in enumerate(STORED)}
 STORED_WIDTH = len(STORED)
-_COPIED = [(INDEX[n], STORED_INDEX[n]) for n in COLUMNS if n in STORED_INDEX]
+_BLOCKS = [(INDEX["time_s"], STORED_INDEX["time_s"], 7),
+           (INDEX["cmd_left_mm_s"], STORED_INDEX["cmd_left_mm_s"], WIDTH - INDEX["cmd_left_mm_s"])]
+"""The columns copied as they are stored: (first column, first stored column, how many)."""
+assert all(COLUMNS[to + i] == STORED[frm + i] for to, frm, k in _BLOCKS for i in range(k))
 
 BLOCK_ROWS = 4096
 ROW = struct.Struct(f"={STORED_WIDTH}d")
@@ -164,32 +167,35 @@ class Telemetry:
 
     def table(self, start: int = 0) -> np.ndarray:
         """Rows from ``start`` on, as an (n, WIDTH) float64 array of :data:`COLUMNS` (a new
-        array). Rows let go by :meth:`release` are not there any more: the table then starts
-        at the first kept row."""
+        array, in column-major order: each column contiguous). Rows let go by
+        :meth:`release` are not there any more: the table then starts at the first kept
+        row."""
         return self._derive(self.stored(start))
 
     def _derive(self, raw: np.ndarray) -> np.ndarray:
         """The :data:`COLUMNS` of stored rows: copied, and the path pose and the target from
-        the frames (``Executive.path_pose`` and ``Executive.target``, on arrays)."""
-        out = np.empty((len(raw), WIDTH))
-        for to, frm in _COPIED:
-            out[:, to] = raw[:, frm]
+        the frames (``Executive.path_pose`` and ``Executive.target``, on arrays). Built
+        column by column ((WIDTH, n), each column contiguous) and handed out transposed."""
+        cols = np.empty((WIDTH, len(raw)))
+        for to, frm, k in _BLOCKS:
+            cols[to:to + k] = raw[:, frm:frm + k].T
         if not len(raw):
-            return out
-        frames = np.array(self._frames).reshape(-1, 5)
+            return cols.T
+        frames = np.array(self._frames).reshape(-1, 5).T  # x, y, theta, cos, sin
         s = STORED_INDEX
-        fx, fy, ft, fc, fs = frames[raw[:, s["frame"]].astype(np.intp)].T
-        dx, dy = raw[:, s["est_x_mm"]] - fx, raw[:, s["est_y_mm"]] - fy
-        out[:, INDEX["path_x_mm"]] = fc * dx + fs * dy
-        out[:, INDEX["path_y_mm"]] = -fs * dx + fc * dy
-        out[:, INDEX["path_theta_rad"]] = np.remainder(
-            raw[:, s["est_theta_rad"]] - ft + math.pi, TWO_PI) - math.pi
-        aim = raw[:, s["aim_frame"]].astype(np.intp)
-        ax, ay, _, ac, as_ = frames[np.maximum(aim, 0)].T
+        i = raw[:, s["frame"]].astype(np.intp)
+        fx, fy, ft, fc, fs = (np.take(v, i) for v in frames)
+        dx, dy = cols[INDEX["est_x_mm"]] - fx, cols[INDEX["est_y_mm"]] - fy
+        cols[INDEX["path_x_mm"]] = fc * dx + fs * dy
+        cols[INDEX["path_y_mm"]] = -fs * dx + fc * dy
+        cols[INDEX["path_theta_rad"]] = np.remainder(
+            cols[INDEX["est_theta_rad"]] - ft + math.pi, TWO_PI) - math.pi
+        i = np.maximum(raw[:, s["aim_frame"]].astype(np.intp), 0)
+        ax, ay, _, ac, as_ = (np.take(v, i) for v in frames)
         xd, yd = raw[:, s["aim_x_mm"]], raw[:, s["aim_y_mm"]]  # NaN without a target
-        out[:, INDEX["target_x_mm"]] = ax + ac * xd - as_ * yd
-        out[:, INDEX["target_y_mm"]] = ay + as_ * xd + ac * yd
-        return out
+        cols[INDEX["target_x_mm"]] = ax + ac * xd - as_ * yd
+        cols[INDEX["target_y_mm"]] = ay + as_ * xd + ac * yd
+        return cols.T
 
     def release(self, before: int) -> None:
         """Let go of the sealed blocks whose rows all lie before row ``before`` (a consumer,
