@@ -170,6 +170,7 @@ def test_a_live_session_sends_the_robot_while_it_drives_not_only_at_the_end(tmp_
 
     recorder.rec.send_columns = noting
     recorder.attach(session)
+    session.resync_clock()  # as `run` does: opening the recording is no part of the drive
     try:
         session.execute([(1, c.Logon()), (1, c.Stop(500.0, 0.0, 0.0))])  # 1.8 s of driving
         during = list(sent_at_s)

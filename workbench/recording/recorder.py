@@ -12,8 +12,9 @@ with ``send_columns``, every ``batch_rows`` new rows and at close; robots withou
 (serial robots) are polled once per step with ``latest()``, and their states collected and
 sent the same way. Each entity gets a row only where its value changes
 (:mod:`workbench.recording.changes`), so an idle robot adds nothing. In a realtime session a
-batch also goes out every ``live_flush_s`` of wall time (or 20 times the last batch's cost,
-if longer), so a viewer watching live lags by about that, and rows carry ``wall_time`` too.
+batch also goes out every ``live_flush_s`` of wall time (or 20 times the last batch's cost in
+CPU time on the session's thread, if longer), so a viewer watching live lags by about that,
+and rows carry ``wall_time`` too.
 """
 
 from __future__ import annotations
@@ -76,7 +77,7 @@ class SessionRecorder:
         self._clock_sim: list[float] = []
         self._clock_wall: list[float] = []
         self._last_flush_wall = time.monotonic()
-        self._flush_cost_s = 0.0  # wall time the last flush took
+        self._flush_cost_s = 0.0  # CPU time the last flush took on this thread
         self._closed = False
         self._layout: Any = None
         self._polled: list[RobotStreams] = []  # robots without telemetry, polled each step
@@ -249,7 +250,7 @@ class SessionRecorder:
         """Send every row collected so far (all robots, the console, changed paths)."""
         if self.session is None:
             return
-        start = time.monotonic()
+        start = time.thread_time()  # the cost, not the wall time a loaded machine adds to it
         wall = time.time() if self.live else None
         for robot in self._robots.values():
             robot.send(self.rec, self._wall_at, self.live)
@@ -261,7 +262,7 @@ class SessionRecorder:
             self._clock_sim[:] = self._clock_sim[-1:]
             self._clock_wall[:] = self._clock_wall[-1:]
         self._last_flush_wall = time.monotonic()
-        self._flush_cost_s = self._last_flush_wall - start
+        self._flush_cost_s = time.thread_time() - start
         self._steps_left = self.batch_rows
 
     def _update_grid(self) -> None:
