@@ -1,6 +1,7 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
     python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
+    python benchmarks/bench_recording.py run [--repeats 3] [--workbench PATH]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
     python benchmarks/bench_recording.py trial [--n 10000] [--workbench PATH]
     python benchmarks/bench_recording.py fuzz [--tries 1005] [--seed 14] [--cli 40]
@@ -11,6 +12,10 @@ its per-tick telemetry, and recorded by a ``SessionRecorder`` to a file; interle
 the machine's load hits all alike, best of ``--repeats``. Prints the wall and CPU time (CPU
 counts rerun's own threads too) and the ratios, measured in this one run. The library is the
 one importable here: run this file with another checkout's Python to measure that checkout.
+
+run: ``workbench run benchmarks/long_square.rob --profile ideal`` (the square 100 times) as
+a user runs it, a child process each, with and without ``--save``, interleaved, best of
+``--repeats``: wall and CPU time (user + system, every thread, the imports included).
 
 idle: a real ``workbench console --save`` on a pseudo-terminal (so it runs on the wall
 clock, as a person's console does), robot 1 logged on and left alone for ``--seconds``;
@@ -78,10 +83,29 @@ def overhead(laps: int, repeats: int) -> None:
         except TypeError:  # an older one: every simulated robot keeps it
             return make_session(["1=sim"], profile="ideal", seed=0, max_s=1e6)
 
+    in_rerun: list[float] = []  # per recorded run: the session thread's time in rerun's calls
+
+    def timing_rerun(rec: Any) -> None:
+        spent = [0.0]
+        for name in ("send_columns", "log", "send_blueprint"):
+            call = getattr(rec, name)
+
+            def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
+                t = time.thread_time()
+                try:
+                    return _call(*args, **kwargs)
+                finally:
+                    spent[0] += time.thread_time() - t
+
+            setattr(rec, name, timed)
+        in_rerun.append(0.0)
+        rec.spent = spent
+
     def run(save: Path | None, telemetry: bool) -> tuple[float, float, float, float]:
         s: Any = session(telemetry)
         recorder = SessionRecorder.open(save=save) if save else None
         if recorder:
+            timing_rerun(recorder.rec)
             recorder.attach(s)
         t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
         try:
@@ -89,6 +113,7 @@ def overhead(laps: int, repeats: int) -> None:
         finally:
             if recorder:
                 recorder.close()
+                in_rerun[-1] = recorder.rec.spent[0]
         return (s.now_s, time.perf_counter() - t0, time.process_time() - c0,
                 time.thread_time() - m0)
 
@@ -121,6 +146,57 @@ def overhead(laps: int, repeats: int) -> None:
               f"{main['recorded'] / main[base]:.2f}x")
     print("  (main thread: the session's own thread; rerun encodes and writes on threads of "
           "its own, in parallel on a free core)")
+    ticks = sim_s / 0.01
+    rerun_main = min(in_rerun[1:])
+    parts = {"the telemetry row (kept, not recorded - alone)":
+             main["telemetry"] - main["alone"],
+             "the recorder's own work (main thread, outside rerun)":
+             main["recorded"] - main["telemetry"] - rerun_main,
+             "rerun's calls on the session's thread": rerun_main,
+             "rerun's own threads (cpu - main thread)":
+             (cpu["recorded"] - main["recorded"]) - (cpu["telemetry"] - main["telemetry"])}
+    print(f"  where a recorded run's time goes beyond the session alone ({main['alone']:.3f} s, "
+          f"{main['alone'] / ticks * 1e6:.2f} us a tick):")
+    for label, seconds in parts.items():
+        print(f"    {label:54s} {seconds:6.3f} s  {seconds / ticks * 1e6:5.2f} us a tick  "
+              f"{seconds / main['alone']:5.1%} of alone")
+
+
+# ---------------------------------------------------------------------- run
+
+LONG_PROGRAM = ROOT / "benchmarks" / "long_square.rob"
+
+
+def _timed_child(argv: list[str], cwd: str) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system) of one child process."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(argv, env=ENV, cwd=cwd, capture_output=True, check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def run_cli(repeats: int, exe: str) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        plain = [exe, "run", str(LONG_PROGRAM), "--profile", "ideal"]
+        saved = [*plain, "--save", str(Path(tmp) / "long.rrd")]
+        _timed_child(saved, tmp)  # warm-up: the page cache, rerun's first import
+        times: dict[str, list[tuple[float, float]]] = {"plain": [], "saved": []}
+        for _ in range(repeats):
+            times["plain"].append(_timed_child(plain, tmp))
+            times["saved"].append(_timed_child(saved, tmp))
+        size = (Path(tmp) / "long.rrd").stat().st_size
+    wall = {k: min(w for w, _ in v) for k, v in times.items()}
+    cpu = {k: min(c for _, c in v) for k, v in times.items()}
+    print(f"run: `workbench run {LONG_PROGRAM.relative_to(ROOT)} --profile ideal` with and "
+          f"without --save, best of {repeats}, {load()}")
+    print(f"  without --save  wall {wall['plain']:6.2f} s  cpu {cpu['plain']:6.2f} s")
+    print(f"  with --save     wall {wall['saved']:6.2f} s  cpu {cpu['saved']:6.2f} s  "
+          f"({size / 1e6:.1f} MB)")
+    print(f"  with / without: wall {wall['saved'] / wall['plain']:.2f}x, "
+          f"cpu {cpu['saved'] / cpu['plain']:.2f}x (both include the start-up: imports, "
+          "rerun's for --save)")
 
 
 # ---------------------------------------------------------------------- idle
@@ -275,6 +351,9 @@ def main() -> None:
     p = sub.add_parser("overhead")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=5)
+    p = sub.add_parser("run")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--workbench", default=shutil.which("workbench") or "workbench")
     p = sub.add_parser("idle")
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--workbench", default=shutil.which("workbench") or "workbench")
@@ -290,6 +369,8 @@ def main() -> None:
         fuzz(args.tries, args.seed, args.cli)
     elif args.part == "overhead":
         overhead(args.laps, args.repeats)
+    elif args.part == "run":
+        run_cli(args.repeats, args.workbench)
     elif args.part == "idle":
         idle(args.seconds, args.workbench)
     else:
