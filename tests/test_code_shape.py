@@ -32,23 +32,24 @@ def _name(path: Path) -> str:
 
 
 @functools.cache
-def _source(path: Path) -> tuple[str, ast.Module]:
+def _facts(path: Path) -> tuple[frozenset[str], tuple[tuple[int, int, str], ...]]:
+    """What the checks below read from one module, from one parse: the project packages it
+    imports and its inline unit conversions. The tree is not kept (some 200 modules' trees
+    alive slow every garbage collection of the test process after)."""
     text = path.read_text(encoding="utf-8")
-    return text, ast.parse(text, filename=str(path))
+    imported, conversions = _scan(text, ast.parse(text, filename=str(path)))
+    return frozenset(imported), tuple(sorted(conversions))
 
 
-def _imported_packages(path: Path) -> set[str]:
-    """The project packages ``path`` imports anywhere in it (top level or in a function)."""
-    found: set[str] = set()
-    for node in ast.walk(_source(path)[1]):
-        if isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
-        else:
-            continue
-        found.update(n.split(".")[0] for n in names if n.split(".")[0] in MAY_IMPORT)
-    return found
+def _imported_packages(node: ast.Import | ast.ImportFrom) -> set[str]:
+    """The project packages one import statement imports."""
+    if isinstance(node, ast.Import):
+        names = [alias.name for alias in node.names]
+    elif node.level == 0 and node.module:
+        names = [node.module]
+    else:
+        return set()
+    return {n.split(".")[0] for n in names if n.split(".")[0] in MAY_IMPORT}
 
 
 def test_the_five_packages_are_all_found():
@@ -64,7 +65,7 @@ def test_a_module_stays_under_500_lines(path: Path):
 @pytest.mark.parametrize("path", MODULES, ids=_name)
 def test_a_module_imports_only_the_packages_below_its_own(path: Path):
     own = path.relative_to(ROOT).parts[0]
-    upward = _imported_packages(path) - MAY_IMPORT[own] - {own}
+    upward = _facts(path)[0] - MAY_IMPORT[own] - {own}
     assert not upward, f"{_name(path)} imports {sorted(upward)} ({own} may import " \
         f"{sorted(MAY_IMPORT[own]) or 'none of the others'})"
 
@@ -127,20 +128,29 @@ def _conversion(node: ast.expr | ast.stmt, top: bool) -> bool:
     return any(map(_is_pi, operands)) and any(_number(o, (180,)) for o in operands)
 
 
-def inline_conversions(text: str, tree: ast.Module | None = None) -> list[tuple[int, int, str]]:
-    """(line, column, expression) of each inline unit conversion in the Python ``text``
-    (``tree``: its parse, if at hand)."""
-    inner: set[int] = set()  # products and quotients that are an operand of another
+def _scan(text: str, tree: ast.Module) -> tuple[set[str], list[tuple[int, int, str]]]:
+    """One walk over a module's ``tree``: the project packages it imports anywhere in it (top
+    level or in a function), and (line, column, expression) of each inline unit conversion."""
+    imported: set[str] = set()
     found = []
-    for n in ast.walk(ast.parse(text) if tree is None else tree):  # parents before children
+    inner: set[int] = set()  # products and quotients that are an operand of another
+    for n in ast.walk(tree):  # parents before children
         if isinstance(n, ast.BinOp) and isinstance(n.op, _PRODUCT):
             inner.update(id(o) for o in (n.left, n.right)
                          if isinstance(o, ast.BinOp) and isinstance(o.op, _PRODUCT))
+        elif isinstance(n, ast.Import | ast.ImportFrom):
+            imported |= _imported_packages(n)
+            continue
         elif not isinstance(n, ast.Call | ast.AugAssign):
             continue
         if _conversion(n, id(n) not in inner):
             found.append((n.lineno, n.col_offset + 1, ast.get_source_segment(text, n) or ""))
-    return sorted(found)
+    return imported, found
+
+
+def inline_conversions(text: str) -> list[tuple[int, int, str]]:
+    """(line, column, expression) of each inline unit conversion in the Python ``text``."""
+    return sorted(_scan(text, ast.parse(text))[1])
 
 
 def test_units_are_converted_only_in_robot_units():
@@ -148,9 +158,8 @@ def test_units_are_converted_only_in_robot_units():
     for path in MODULES:
         if path == UNITS_MODULE:
             continue
-        text, tree = _source(path)
-        found += [f"{_name(path)}:{line}:{col}: {expr}" for line, col, expr in
-                  inline_conversions(text, tree) if (_name(path), expr) not in NOT_UNITS]
+        found += [f"{_name(path)}:{line}:{col}: {expr}" for line, col, expr in _facts(path)[1]
+                  if (_name(path), expr) not in NOT_UNITS]
     assert not found, (f"{len(found)} inline unit conversions; use robot.units (cm_to_mm, "
                        "mm_to_cm, deg_to_rad, rad_to_deg, ...) or name a factor that is no "
                        "unit:\n" + "\n".join(found))
