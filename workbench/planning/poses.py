@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from robot.frames import Pose
-from robot.units import cm_to_mm, deg_to_rad, mm_to_cm, rad_to_deg, wrap_deg
+from robot.units import pose_from_user, pose_to_user
 from workbench.errors import LayoutError
 from workbench.layout.model import Layout
 from workbench.planning.errors import PoseError
@@ -29,7 +29,7 @@ class EndPose:
     @property
     def pose_mm(self) -> Pose:
         """(x_mm, y_mm, theta_rad)."""
-        return (cm_to_mm(self.x_cm), cm_to_mm(self.y_cm), deg_to_rad(self.theta_deg))
+        return pose_from_user(self.x_cm, self.y_cm, self.theta_deg)
 
     def describe(self) -> str:
         """``dock (40, 200, 180 deg)``, or ``(40, 200, 180 deg)`` for a pose given as
@@ -52,9 +52,8 @@ def parse_pose(text: str, layout: Layout, option: str, default_name: str,
     ``layout_name`` go into the message of a :class:`PoseError`."""
     words = text.replace(",", " ").split()
     if here is not None and len(words) == 1 and words[0].upper() == "HERE":
-        x, y, t = here
-        return EndPose(default_name, round(mm_to_cm(x), 1), round(mm_to_cm(y), 1),
-                       round(wrap_deg(rad_to_deg(t)), 1))
+        x_cm, y_cm, theta_deg = pose_to_user(here)
+        return EndPose(default_name, round(x_cm, 1), round(y_cm, 1), round(theta_deg, 1))
     if len(words) == 1:
         try:
             p = layout.pose(words[0])
