@@ -32,10 +32,11 @@ def nelder_mead_many(f: BatchObjective, starts: np.ndarray, step: float, iters: 
     simplex = np.concatenate([starts[:, None, :],
                               starts[:, None, :] + (step * np.eye(dim))[None]], axis=1)
     values = f(simplex.reshape(-1, dim)).reshape(n_starts, dim + 1)
+    rows = np.arange(n_starts)[:, None]
     for _ in range(iters):
-        order = np.argsort(values, axis=1)
-        simplex = np.take_along_axis(simplex, order[:, :, None], axis=1)
-        values = np.take_along_axis(values, order, axis=1)
+        order = np.argsort(values, axis=1)  # take_along_axis's picks, indexed directly
+        simplex = simplex[rows, order]
+        values = values[rows, order]
         centroid = np.add.reduce(simplex[:, :-1, :], axis=1) / dim
         worst = simplex[:, -1, :]
         reflected = centroid + (centroid - worst)
@@ -75,8 +76,7 @@ def nelder_mead_many(f: BatchObjective, starts: np.ndarray, step: float, iters: 
             simplex[shrink, 1:, :] = moved
             values[shrink, 1:] = f(moved.reshape(-1, dim)).reshape(len(shrink), dim)
     pick = np.argmin(values, axis=1)
-    rows = np.arange(n_starts)
-    return simplex[rows, pick], values[rows, pick]
+    return simplex[rows[:, 0], pick], values[rows[:, 0], pick]
 
 
 def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
