@@ -63,30 +63,32 @@ def starts(n: int) -> list[tuple[float, float, float]]:
     return [(0.0, 0.0, 0.0)] * n
 
 
-def scalar_fleet(profile: RobotProfile, n: int) -> tuple[float, float, np.ndarray]:
-    """(simulated seconds, wall seconds, true end poses) of n SimRobots ticked in turn."""
+def scalar_fleet(profile: RobotProfile, n: int) -> tuple[float, float, float, np.ndarray]:
+    """(simulated seconds, wall seconds, CPU seconds, true end poses) of n SimRobots ticked
+    in turn."""
     robots = [square_robot(profile, i, False, p) for i, p in enumerate(starts(n))]
     busy = list(robots)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     while busy:
         for robot in busy:
             robot.tick()
         busy = [r for r in busy if not r.executive.is_idle]
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = max(r.time_s for r in robots)
-    return sim, wall, np.array([r.true_pose for r in robots])
+    return sim, wall, cpu, np.array([r.true_pose for r in robots])
 
 
-def batch_fleet(profile: RobotProfile, n: int) -> tuple[float, float, np.ndarray]:
-    """(simulated seconds, wall seconds, true end poses) of one lockstep fleet of n."""
+def batch_fleet(profile: RobotProfile, n: int) -> tuple[float, float, float, np.ndarray]:
+    """(simulated seconds, wall seconds, CPU seconds, true end poses) of one lockstep fleet
+    of n."""
     program = compile_program(SQUARE)
     fleet = Lockstep([profile] * n, [program] * n,
                      [np.random.default_rng(i) for i in range(n)], np.array(starts(n)),
                      np.zeros(n, np.int64))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fleet.run()
-    wall = time.perf_counter() - t0
-    return fleet.time_s, wall, out.true_end
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return fleet.time_s, wall, cpu, out.true_end
 
 
 def main() -> None:
@@ -102,15 +104,19 @@ def main() -> None:
             print(f"{name:6s} telemetry={'on ' if record else 'off'}: {rate:7.0f} x real time "
                   f"({1e6 / (rate * 100):.1f} us per 10 ms tick)")
     profile = load_profile("paper")
-    print("robots | scalar x real time (robot-s/s) | batch x real time (robot-s/s) | ratio")
+    print("x real time: the fleet's simulated seconds per wall second, and per CPU second "
+          "of this process (what a quiet core gives)")
+    print("robots | scalar x real time: wall (CPU) | batch x real time: wall (CPU) | "
+          "ratio (CPU)")
     for n in (int(v) for v in args.fleets.split(",")):
-        s_sim, s_wall, s_end = scalar_fleet(profile, n)
-        b_sim, b_wall, b_end = batch_fleet(profile, n)
+        s_sim, s_wall, s_cpu, s_end = scalar_fleet(profile, n)
+        b_sim, b_wall, b_cpu, b_end = batch_fleet(profile, n)
         same = bool(np.abs(s_end[:, :2] - b_end[:, :2]).max() <= 1e-6
                     and np.abs(s_end[:, 2] - b_end[:, 2]).max() <= 1e-9)
-        print(f"{n:6d} | {s_sim / s_wall:9.1f} ({n * s_sim / s_wall:9.0f}) | "
-              f"{b_sim / b_wall:9.1f} ({n * b_sim / b_wall:9.0f}) | "
-              f"x{s_wall / b_wall:5.2f}{'' if same else '  END POSES DIFFER'}")
+        print(f"{n:6d} | {s_sim / s_wall:9.1f} ({s_sim / s_cpu:9.1f}) | "
+              f"{b_sim / b_wall:9.1f} ({b_sim / b_cpu:9.1f}) | "
+              f"x{s_wall / b_wall:5.2f} (x{s_cpu / b_cpu:5.2f})"
+              f"{'' if same else '  END POSES DIFFER'}")
     print(f"load average {os.getloadavg()[0]:.2f} at end")
 
 

@@ -4,7 +4,8 @@
 
 1. Runs per second of lane-change trials (paper profile, telemetry off) at each size, on the
    scalar engine (a process pool of SimRobots) and on the batch engine, with the statistics
-   (runs_frame + summarize); the ratio. Target (issue 16): 10,000 runs with statistics at
+   (runs_frame + summarize); the wall and the CPU seconds (this process and the pool's
+   workers), the ratios. Target (issue 16): 10,000 runs with statistics at
    least 10 times faster than the pool, under 2 s.
 2. Unless --skip-cli: `workbench trial lane-change --n 30 --save X.rrd` and `workbench trial
    all --n 30` end to end on each engine (a fresh interpreter, as a user runs it).
@@ -44,24 +45,27 @@ def run(args: list[str]) -> tuple[float, float, str]:
     return wall, cpu, done.stdout
 
 
-def lane_changes(n: int, engine: str) -> tuple[float, float, dict]:
-    """(wall seconds for n lane-change runs and their statistics, of which statistics,
-    the summary)."""
+def lane_changes(n: int, engine: str) -> tuple[float, float, float, dict]:
+    """(wall seconds for n lane-change runs and their statistics, of which statistics, CPU
+    seconds of this process and the pool's workers over the same stretch, the summary)."""
     from robot.profile import load_profile
     from trials.batch import Job, make_pool, run_jobs
     from trials.stats import runs_frame, summarize
 
     prof = load_profile("paper")
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
     with make_pool() as pool:
         pool.submit(int).result()  # workers up before the clock starts, on both engines
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         runs = run_jobs([Job("lc", prof, "lane-change", n, 0)], pool=pool,
                         engine=engine)["lc"]
         t1 = time.perf_counter()
         summary = summarize(runs_frame(runs))
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the workers, reaped
+    workers = (after.ru_utime - children.ru_utime) + (after.ru_stime - children.ru_stime)
     assert summary["lane-change"]["n"] == n
-    return t2 - t0, t2 - t1, summary
+    return t2 - t0, t2 - t1, (c2 - c0) + workers, summary
 
 
 def main() -> int:
@@ -76,14 +80,15 @@ def main() -> int:
 
     print(f"cores usable: {len(os.sched_getaffinity(0))}; load average "
           f"{os.getloadavg()[0]:.2f} at start")
-    print("runs   | scalar runs/s (stats s) | batch runs/s (stats s) | ratio | same Table 2")
+    print("runs   | scalar runs/s (stats s) wall, CPU | batch runs/s (stats s) wall, CPU | "
+          "ratio wall (CPU) | same Table 2")
     for n in (int(v) for v in args.sizes.split(",")):
-        s_wall, s_stats, s_sum = lane_changes(n, "scalar")
-        b_wall, b_stats, b_sum = lane_changes(n, "batch")
+        s_wall, s_stats, s_cpu, s_sum = lane_changes(n, "scalar")
+        b_wall, b_stats, b_cpu, b_sum = lane_changes(n, "batch")
         same = rounded(s_sum, 4) == rounded(b_sum, 4)
-        print(f"{n:6d} | {n / s_wall:10.0f} ({s_stats:5.2f}) {s_wall:7.2f} s | "
-              f"{n / b_wall:10.0f} ({b_stats:5.2f}) {b_wall:6.2f} s | x{s_wall / b_wall:5.1f} | "
-              f"{same}")
+        print(f"{n:6d} | {n / s_wall:8.0f} ({s_stats:5.2f}) {s_wall:7.2f} s, {s_cpu:6.2f} s CPU | "
+              f"{n / b_wall:8.0f} ({b_stats:5.2f}) {b_wall:6.2f} s, {b_cpu:5.2f} s CPU | "
+              f"x{s_wall / b_wall:5.1f} (x{s_cpu / b_cpu:5.1f}) | {same}")
     if not args.skip_cli:
         with tempfile.TemporaryDirectory() as tmp:
             for label, cli_args in (
