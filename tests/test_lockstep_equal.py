@@ -138,6 +138,12 @@ def test_the_kernel_reads_the_same_numbers_from_a_stream_one_at_a_time_or_in_a_b
     block = b.standard_normal(14)
     block[4:] = np.abs(block[4:])
     assert np.array_equal(np.array(singles), block)
+    c, rows = np.random.default_rng(42), np.empty((2, 7))  # the kernel's refill: a block
+    c.standard_normal(out=rows[0])  # drawn into each robot's row of a scratch array
+    c.standard_normal(out=rows[1])
+    drawn = rows.reshape(-1)
+    drawn[4:] = np.abs(drawn[4:])
+    assert np.array_equal(drawn, block)
 
 
 def test_a_robot_whose_odometry_believes_other_wheels_than_its_body_has_matches():
@@ -152,3 +158,39 @@ def test_a_robot_whose_odometry_believes_other_wheels_than_its_body_has_matches(
     square = [cmd for _, cmd in square_maneuver(100.0, "ccw").commands]
     assert_same_runs([believes, PAPER, believes], [square] * 3, [1, 2, 3],
                      [(0.0, 0.0, 0.0)] * 3, driven_m=[0.0, 40.5, 97.25], max_s=60.0)
+
+
+def _half_normal_slips(kinds, moving):
+    """(what _SlipNoise added, what each robot's own stream gives), per robot (t, 2): the
+    periods of ``moving`` (T, N)."""
+    from robot.lockstep.params import Fleet
+    from robot.lockstep.plant import _SlipNoise
+
+    on = {"accel": (1.0, 0.0), "per_period": (0.0, 1.0), "both": (1.0, 1.0)}
+    profiles = [_with(PAPER, slip_accel_sigma_s2=on[k][0], slip_sigma=on[k][1]) for k in kinds]
+    n = len(kinds)
+    noise = _SlipNoise(Fleet(profiles), [np.random.default_rng(i) for i in range(n)])
+    slips = np.zeros((len(moving), 2, n))
+    for t, m in enumerate(moving):
+        noise.add(m, np.ones((2, n)), slips[t], 1.0, 1.0)  # slip = the draws (their sum)
+    got, want = [], []
+    for i, kind in enumerate(kinds):
+        got.append(slips[moving[:, i], :, i])
+        per = 4 if kind == "both" else 2
+        h = np.abs(np.random.default_rng(i).standard_normal(per * len(got[i]))).reshape(-1, per)
+        want.append(h[:, :2] + h[:, 2:] if per == 4 else h)
+    return got, want
+
+
+def test_slip_draws_follow_each_robots_stream_through_block_refills_of_any_subset():
+    from robot.lockstep.plant import SLIP_BLOCK
+
+    n = 70  # more robots than one refill chunk
+    half = SLIP_BLOCK // 2 + 40
+    moving = np.concatenate([np.ones((half, n), bool),  # every robot, then random subsets
+                             np.random.default_rng(7).random((half, n)) < 0.7])
+    for kinds in (["accel"] * n, ["both"] * n,
+                  [("accel", "per_period", "both")[i % 3] for i in range(n)]):
+        got, want = _half_normal_slips(kinds, moving)
+        assert all(len(g) > SLIP_BLOCK // 2 for g in got)  # every block ran out at least once
+        assert all(np.array_equal(g, w) for g, w in zip(got, want, strict=True))
