@@ -193,11 +193,20 @@ class ErrorModel:
 class Measurement:
     """How a trial's end pose is measured (the paper's authors measured by hand): Gaussian
     reading errors of the measured end pose, per axis of x and y (mm) and of the heading
-    (degrees). Not an error source of the robot: robot code never reads it (the robot cannot
-    see its true pose); only ``trials`` adds it to the true end pose of a simulated run."""
+    (degrees), of an end on the line through the start marks (read with a rule along a
+    straightedge laid on them); an end off that line is located from the start marks with a
+    tape and the start direction carried over to it: its position sigma grows by
+    ``off_line_position_per_m_mm`` per metre of reach, its heading sigma is
+    ``off_line_heading_sigma_deg`` plus ``off_line_heading_per_m_deg`` per metre
+    (``trials.measure.reading_sigmas``; docs/trials.md). Not an error source of the robot:
+    robot code never reads it (the robot cannot see its true pose); only ``trials`` adds it
+    to the true end pose of a simulated run."""
 
     position_sigma_mm: float
     heading_sigma_deg: float
+    off_line_heading_sigma_deg: float = 0.0
+    off_line_position_per_m_mm: float = 0.0
+    off_line_heading_per_m_deg: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -324,6 +333,8 @@ _SECTIONS: dict[str, tuple[type, dict[str, Any]]] = {
     }),
     "measurement": (Measurement, {
         "position_sigma_mm": non_negative, "heading_sigma_deg": non_negative,
+        "off_line_heading_sigma_deg": non_negative,
+        "off_line_position_per_m_mm": non_negative, "off_line_heading_per_m_deg": non_negative,
     }),
 }
 

@@ -20,8 +20,9 @@ def test_shipped_profiles_load_and_ideal_has_no_error_source():
     ideal, paper = load_profile("ideal"), load_profile("paper")
     assert ideal.errors.placement_sigma_mm == 0.0 and ideal.errors.slip_sigma == 0.0
     assert ideal.errors.pulse_quantization
-    assert paper.errors.slip_accel_sigma_s2 > 0.0 and paper.errors.diameter_mismatch_sigma > 0.0
+    assert paper.errors.wear_per_m > 0.0 and paper.errors.diameter_mismatch_sigma > 0.0
     assert paper.errors.scale_error != 0.0 and paper.errors.scale_sigma > 0.0
+    assert paper.measurement.off_line_heading_sigma_deg > paper.measurement.heading_sigma_deg
     assert ideal.timing.control_period_s == 0.01 and ideal.timing.sonar_period_s == 0.005
     assert (ideal.motion.speed_min_mm_s, ideal.motion.speed_max_mm_s) == (200.0, 1000.0)
 
@@ -53,7 +54,9 @@ def test_unknown_profile_name_lists_the_known_ones():
 
 
 def test_error_model_only_keeps_one_source():
-    paper = load_profile("paper").errors
+    import dataclasses
+
+    paper = dataclasses.replace(load_profile("paper").errors, slip_accel_sigma_s2=2e-7)
     slip = paper.only("slip")
     assert slip.slip_accel_sigma_s2 == paper.slip_accel_sigma_s2 > 0.0
     assert slip.placement_sigma_mm == 0.0 and slip.diameter_mismatch_sigma == 0.0

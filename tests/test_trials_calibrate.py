@@ -131,15 +131,18 @@ def test_a_parameter_the_fit_drove_to_zero_is_named_so_the_refit_fixes_it_at_zer
 
 
 def test_the_measurement_sigmas_are_fitted_in_their_own_table_above_zero():
-    assert {"heading_sigma_deg", "position_sigma_mm"} <= set(PARAMS)
+    readings = {"heading_sigma_deg", "position_sigma_mm", "off_line_heading_sigma_deg"}
+    assert readings | {"off_line_position_per_m_mm", "off_line_heading_per_m_deg"} == set(
+        MEASUREMENT_PARAMS) and set(MEASUREMENT_PARAMS) <= set(PARAMS)
     fitted = with_values(load_profile("ideal"), {"heading_sigma_deg": 0.07,
                                                  "slip_sigma": 0.001})
     assert fitted.measurement.heading_sigma_deg == 0.07 and fitted.errors.slip_sigma == 0.001
     assert values_of(fitted)["heading_sigma_deg"] == 0.07
     v = _values(np.array([-1e-6 if p in MEASUREMENT_PARAMS else 1.0 for p in PARAMS]),
                 BOUNDS)
-    assert all(x == BOUNDS[p][0] > 0 for p, x in zip(PARAMS, v, strict=True)
-               if p in MEASUREMENT_PARAMS)
+    assert all(x == BOUNDS[p][0] > 0 for p, x in zip(PARAMS, v, strict=True) if p in readings)
+    assert all(BOUNDS[p][0] == 0 <= x < 1e-6 for p, x in zip(PARAMS, v, strict=True)
+               if p in set(MEASUREMENT_PARAMS) - readings)  # the per-metre parts from 0
 
 
 def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():

@@ -94,3 +94,34 @@ def test_the_ablation_runs_every_run_of_a_source_that_draws_and_one_of_a_fixed_o
     fixed = paper.with_errors(dataclasses.replace(paper.errors, diameter_mismatch_sigma=0.0))
     assert {j.label: j for j in ablation_jobs(fixed, ["straight"], 5, 0)}[
         "only:diameter:straight"].n == 1
+
+
+def test_only_the_straight_ends_on_the_start_line_and_an_end_off_it_reads_worse_with_reach():
+    from trials.measure import ends_on_start_line, reading_sigmas
+
+    on_line = {n: ends_on_start_line(load_maneuver(n).start_pose, load_maneuver(n).target_pose)
+               for n in ("straight", "left-turn", "u-turn", "lane-change")}
+    assert on_line == {"straight": True, "left-turn": False, "u-turn": False,
+                       "lane-change": False}
+    m = Measurement(0.1, 0.07, 0.4, 1.0, 0.05)
+    lane = load_maneuver("lane-change")  # the target 4.02 m from the start
+    assert reading_sigmas(m, lane.start_pose, lane.target_pose) == pytest.approx(
+        (0.1 + 1.0 * 4.0200, math.radians(0.4 + 0.05 * 4.0200)), rel=1e-4)
+    straight = load_maneuver("straight")
+    assert reading_sigmas(m, straight.start_pose, straight.target_pose) == (
+        0.1, math.radians(0.07)) == reading_sigmas(m)
+
+
+def test_a_run_off_the_start_line_is_read_with_the_off_line_sigmas_on_the_same_draws():
+    ideal = load_profile("ideal")
+    on = dataclasses.replace(ideal, measurement=Measurement(0.5, 0.1, 0.1))
+    off = dataclasses.replace(ideal, measurement=Measurement(0.5, 0.1, 0.4, 1.0, 0.05))
+    u_turn = load_maneuver("u-turn")  # 0.4 m from start to target
+    a, b = run_sim(on, u_turn, 3, 2), run_sim(off, u_turn, 3, 2)
+    assert a.true_end == b.true_end
+    da, db = ([m - t for m, t in zip(r.measured_end, r.true_end, strict=True)] for r in (a, b))
+    assert db[0] == pytest.approx(da[0] * (0.5 + 0.4) / 0.5)
+    assert db[1] == pytest.approx(da[1] * (0.5 + 0.4) / 0.5)
+    assert db[2] == pytest.approx(da[2] * (0.4 + 0.05 * 0.4) / 0.1)
+    straight = load_maneuver("straight")  # on the start line: the off-line terms do not act
+    assert run_sim(on, straight, 3, 2).measured_end == run_sim(off, straight, 3, 2).measured_end

@@ -3,7 +3,7 @@
 Parameters (:data:`PARAMS`): the robot's error sources of ``[errors]`` that act on the
 measured errors (slip per acceleration, its random part, random slip per period, wear per
 metre, the rolling-radius scale error, the diameter mismatch and its run-to-run part, the
-wheelbase error) and the two reading errors of ``[measurement]`` (not robot errors); pulse
+wheelbase error) and the five reading terms of ``[measurement]`` (not robot errors); pulse
 quantization stays on, and placement is not fitted: under the measurement protocol (the end
 pose measured from marks at where the robot was truly put down, ``trials.measure``) it does
 not enter the measured errors. Every parameter is bounded to the range a robot like the

@@ -18,20 +18,21 @@ from trials.neldermead import nelder_mead, nelder_mead_many
 from trials.paper import PAPER_TABLE2
 from trials.stats import ERRORS
 
+MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg", "off_line_heading_sigma_deg",
+                      "off_line_position_per_m_mm", "off_line_heading_per_m_deg")
+"""The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``):
+the reading on the start line, and off it (``trials.measure.reading_sigmas``)."""
 PARAMS: tuple[str, ...] = ("slip_per_accel_s2", "slip_accel_sigma_s2", "slip_sigma",
                            "wear_per_m", "scale_error", "scale_sigma", "diameter_mismatch",
-                           "diameter_mismatch_sigma", "wheelbase_error_mm",
-                           "position_sigma_mm", "heading_sigma_deg")
-MEASUREMENT_PARAMS = ("position_sigma_mm", "heading_sigma_deg")
-"""The parameters of :data:`PARAMS` that live in ``[measurement]`` (the others in ``[errors]``)."""
+                           "diameter_mismatch_sigma", "wheelbase_error_mm", *MEASUREMENT_PARAMS)
 SIGNED = ("scale_error", "diameter_mismatch", "wheelbase_error_mm")
 
 STEP: dict[str, float] = {
     "slip_per_accel_s2": 2e-6, "slip_accel_sigma_s2": 2e-6, "slip_sigma": 1e-3,
     "wear_per_m": 2e-7, "scale_error": 1e-3, "scale_sigma": 5e-4,
-    "diameter_mismatch": 1e-3,
-    "diameter_mismatch_sigma": 1e-4, "wheelbase_error_mm": 1.0, "position_sigma_mm": 0.2,
-    "heading_sigma_deg": 0.1,
+    "diameter_mismatch": 1e-3, "diameter_mismatch_sigma": 1e-4, "wheelbase_error_mm": 1.0,
+    "position_sigma_mm": 0.2, "heading_sigma_deg": 0.1, "off_line_heading_sigma_deg": 0.1,
+    "off_line_position_per_m_mm": 0.5, "off_line_heading_per_m_deg": 0.05,
 }
 """The value of each parameter at which its sensitivity is measured."""
 

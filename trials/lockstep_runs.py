@@ -193,7 +193,8 @@ def _measured(out: Outcome, part: slice, names: list[str], runs: list[int], seed
     assert out.true_start is not None
     relative = relative_end_poses(maneuver.start_pose, out.true_start[part],
                                   out.true_end[part])
-    measured = measured_end_poses(relative, measurement, normals)
+    measured = measured_end_poses(relative, measurement, normals, maneuver.start_pose,
+                                  maneuver.target_pose)
     errors = end_errors_of(maneuver.target_pose, measured)
     results = []
     for k, (e, t, est, time_s, m, fail) in enumerate(zip(

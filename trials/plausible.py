@@ -67,6 +67,24 @@ RANGES: dict[str, Range] = {
     "heading_sigma_deg": Range(0.03, 0.3, (
         "the heading from two marks under the axle ends, 200 mm apart, each read to 0.1 to "
         "0.5 mm: sqrt(2) x 0.1 to 0.5 / 200 rad, 0.04 to 0.2 degree; a protractor, 0.3")),
+    "off_line_heading_sigma_deg": Range(0.03, 0.6, (
+        "the heading of an end off the line through the start marks (every maneuver but the "
+        "straight): the start direction is carried over to the end by hand, a line squared "
+        "off the start marks or two offsets measured from them with a tape (40 cm to 4 m), "
+        "each of the two construction points 200 mm apart placed to 0.5 to 1.5 mm: "
+        "sqrt(2) x 0.5 to 1.5 / 200 rad, 0.2 to 0.6 degree on top of the reading itself; "
+        "at best (a good square) as the straight's reading")),
+    "off_line_position_per_m_mm": Range(0.0, 1.5, (
+        "an end off the start line is located from the start marks with a steel tape (along "
+        "the carried-over line, then the offset across it): a class II tape reads within "
+        "+-(0.3 + 0.2 L) mm over L metres, and a tape laid by hand on the floor bows and "
+        "runs off the straight by a few tenths of a mm per metre: 0 to 1.5 mm more per metre "
+        "of reach (the straight distance from the start to the target)")),
+    "off_line_heading_per_m_deg": Range(0.0, 0.3, (
+        "the carried-over start direction is read near the end against points of a line laid "
+        "out over the reach: their sideways errors (the tape's, up to 1.5 mm a metre) differ "
+        "over the 200 mm between the end marks by a part of that: 0 to 0.3 degree more per "
+        "metre of reach")),
     "placement_sigma_mm": Range(0.5, 2.0, (
         "putting the robot down by hand on floor marks: 0.5 to 2 mm (not fitted: the end pose "
         "is measured from marks at where it was truly put down, so it does not enter the "

@@ -131,7 +131,8 @@ def run_sim(profile: RobotProfile, maneuver: Maneuver, seed: int, run_index: int
         return failed_run(maneuver.name, run_index, seed, failure, robot.true_pose,
                           robot.estimated_pose, robot.time_s, trace, contact)
     relative = relative_end_pose(maneuver.start_pose, robot.placed_pose, robot.true_pose)
-    measured = measured_end_pose(relative, profile.measurement, robot.rng)  # after the run,
+    measured = measured_end_pose(relative, profile.measurement, robot.rng,  # after the run,
+                                 maneuver.start_pose, maneuver.target_pose)
     # from a child stream: the robot's draws are not shifted
     x_e, y_e, t_e = end_errors(maneuver.target_pose, measured)
     return RunResult(maneuver.name, run_index, seed, x_e, y_e, t_e, robot.true_pose,
