@@ -44,9 +44,9 @@ def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     paper = load_profile("paper")
     assert paper.fit is not None and paper.fit.data_seeds == DATA_SEEDS
     assert cell_objective(run_errors(paper, 30, DATA_SEEDS, pool)) == pytest.approx(
-        6.0662, abs=1e-3)
+        1.7287, abs=1e-3)
     held = score(evaluate(paper, 30, 0, pool)[1])  # seed 0: the reference trial, held out
-    assert held == {"x2": 20, "x1.25": 6, "order": 6}
+    assert held == {"x2": 24, "x1.25": 13, "order": 5}
 
 
 def test_the_data_seeds_and_the_held_out_seeds_are_disjoint_and_ten_or_more():

@@ -173,7 +173,11 @@ def simulated_record(profile: RobotProfile, profile_arg: str, seed: int, n: int,
                    f"{e.placement_sigma_deg:g} deg of heading)"),
         measurement=("from marks at where the body was truly put down (the placement does "
                      "not enter the errors), plus the profile's `[measurement]` reading errors "
-                     f"(σ {m.position_sigma_mm:g} mm in x and y, {m.heading_sigma_deg:g} deg)"),
+                     f"(σ {m.position_sigma_mm:g} mm in x and y, {m.heading_sigma_deg:g} deg "
+                     "for an end on the start line; off it "
+                     f"+{m.off_line_position_per_m_mm:g} mm per metre of reach and "
+                     f"{m.off_line_heading_sigma_deg:g} deg "
+                     f"+{m.off_line_heading_per_m_deg:g} deg per metre)"),
         seeds=(f"{seed}: run i of maneuver M draws only from (seed {seed}, crc32(M), i), the "
                "CSV's `seed` column"),
         fit=fit, sample=sample, wear=wear_statement(profile, n, maneuvers)[0])
