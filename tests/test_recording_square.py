@@ -20,6 +20,9 @@ from workbench.runner import make_session
 ROOT = Path(__file__).resolve().parents[1]
 SQUARE = ROOT / "examples" / "square.rob"
 ROOM = ROOT / "examples" / "layouts" / "room.json"
+ROUND3 = ROOT / "tests" / "data" / "paper_round3.toml"
+"""The paper profile the content digest (tests/data/recording_square_content.json) was
+recorded with, frozen so that a refit of robot/profiles/paper.toml leaves the digest valid."""
 
 
 def room_around_square() -> Layout:
@@ -48,7 +51,7 @@ def record_square(path: Path, *, profile: str = "paper", seed: int = 7):
 @pytest.fixture(scope="module")
 def square(tmp_path_factory):
     path = tmp_path_factory.mktemp("rec") / "square.rrd"
-    session = record_square(path)
+    session = record_square(path, profile=str(ROUND3))  # the digest was recorded with it
     return path, session
 
 
