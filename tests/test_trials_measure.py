@@ -103,6 +103,10 @@ def test_only_the_straight_ends_on_the_start_line_and_an_end_off_it_reads_worse_
                for n in ("straight", "left-turn", "u-turn", "lane-change")}
     assert on_line == {"straight": True, "left-turn": False, "u-turn": False,
                        "lane-change": False}
+    from trials.umbmark.square import square_maneuver
+
+    square = square_maneuver(100.0, "cw")  # back on its start marks: read as on the line
+    assert ends_on_start_line(square.start_pose, square.target_pose)
     m = Measurement(0.1, 0.07, 0.4, 1.0, 0.05)
     lane = load_maneuver("lane-change")  # the target 4.02 m from the start
     assert reading_sigmas(m, lane.start_pose, lane.target_pose) == pytest.approx(

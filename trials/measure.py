@@ -52,10 +52,11 @@ heading, ends on the start line (:func:`ends_on_start_line`)."""
 
 
 def ends_on_start_line(start_pose: Pose, target_pose: Pose) -> bool:
-    """Whether a maneuver's target lies on the line through the start marks, ahead, at the
-    start heading (the straight). Poses (x_mm, y_mm, theta_rad)."""
+    """Whether a maneuver's target lies on the line through the start marks, ahead or on the
+    marks themselves, at the start heading (the straight; UMBmark's squares, which end where
+    they started). Poses (x_mm, y_mm, theta_rad)."""
     x, y, theta = to_frame(start_pose, target_pose)
-    return x > 0.0 and abs(y) <= ON_LINE_MM and abs(wrap_angle(theta)) <= 1e-9
+    return x >= -ON_LINE_MM and abs(y) <= ON_LINE_MM and abs(wrap_angle(theta)) <= 1e-9
 
 
 def reading_sigmas(measurement: Measurement, start_pose: Pose | None = None,
