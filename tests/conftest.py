@@ -17,6 +17,15 @@ from typing import TextIO
 import pytest
 from hypothesis import settings
 
+from tests.cpu_durations import (  # noqa: F401  (pytest --cpu-durations=N)
+    pytest_addoption,
+    pytest_configure,
+    pytest_runtest_call,
+    pytest_runtest_makereport,
+    pytest_runtest_setup,
+    pytest_runtest_teardown,
+)
+
 os.environ.setdefault("RERUN_ANALYTICS", "false")
 
 # A suite started in the background of a script without job control (`pytest ... &` in sh)
