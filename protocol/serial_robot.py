@@ -304,6 +304,9 @@ class SerialRobot:
                      and bool(self._status & Status.IDLE))
         if not ready:
             return
+        # Both poses read again after the IDLE word: the last poll's GGET may have come
+        # before the motion ended and only its GET after (then the estimate is stale).
+        self._note_report(self.link.pose("reference"), "ref")
         self._note_report(self.link.pose("path"), "path")
         true: Pose | None = None
         estimated = None

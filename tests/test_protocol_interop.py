@@ -144,3 +144,42 @@ def test_a_design_robot_s_full_fifo_is_learned_from_can_and_nothing_is_lost(
         ("V", (200 + 10 * i,)) for i in range(8)]
     assert robot.accepted == 8
     assert robot.refused > 0  # it did fill up
+
+
+class FinishesAfterGget(DesignRobot):
+    """A robot whose motion ends between the master's GGET and its GET of one poll: it answers
+    GGET (N) still moving, then carries out everything queued before it answers the GET (Z)."""
+
+    def __init__(self) -> None:
+        super().__init__(work_polls=10**9)  # nothing is carried out on its own
+        self._answering = ""
+
+    def _write(self, data: bytes) -> None:
+        super()._write(data)
+        if len(data) == 1 and chr(data[0]) in "NZ":
+            self._answering = chr(data[0])
+        elif len(data) == 9 and self._answering == "N":
+            while self.fifo:
+                self._carry_out(*self.fifo.pop(0))
+
+
+def test_a_robot_that_ends_its_motion_between_two_reads_is_seen_idle_where_it_stopped() -> None:
+    from protocol.link import LinkConfig, MasterLink
+    from protocol.serial_robot import SerialRobot
+    from robot import commands as c
+
+    robot = FinishesAfterGget()
+    config = LinkConfig(baud=115200, echo_timeout_s=1.0, reply_timeout_s=1.0, attempts=5)
+    serial = SerialRobot(1, MasterLink(robot.device, config), poll_hz=50.0, path_every=1)
+    try:
+        serial.send_fast(c.Logon())
+        serial.queue_slow(c.Stop(1200.0, 400.0, 0.0))
+        assert serial.advance(serial.is_idle, 20.0)
+        state = serial.latest()
+    finally:
+        serial.close()
+        robot.close()
+    assert robot.pose[:2] == [1200.0, 400.0]
+    # the GGET that said "moving" came before the GET that said IDLE: the pose given once
+    # idle is read after that, not the stale one
+    assert state.estimated[:2] == pytest.approx((1200.0, 400.0), abs=0.5)
