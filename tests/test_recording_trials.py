@@ -16,6 +16,7 @@ from trials.batch import Job, run_jobs
 from trials.trial import TrialSet, summarize_runs
 from workbench.recording.files import partial_path
 from workbench.recording.replay import entity_table, open_recording, summary, write_csv
+from workbench.recording.robot_streams import DEFAULT_BODY_CM
 from workbench.recording.trial_replay import info, maneuvers, runs_table
 from workbench.recording.trials import TRACED_RUNS, save_recording
 
@@ -103,8 +104,11 @@ def test_each_maneuver_has_its_traced_paths_and_a_grid_around_them(trial):
 
         lines = np.array(_static_rows(rec, f"/world/trials/{name}/grid/lines",
                                       "LineStrips2D:strips"))
-        assert lines[..., 0].min() <= pts[:, 0].min() and pts[:, 0].max() <= lines[..., 0].max()
-        assert lines[..., 1].min() <= pts[:, 1].min() and pts[:, 1].max() <= lines[..., 1].max()
+        # the body drawn anywhere on a trail stays inside the grid: its corners too
+        reach = 0.5 * math.hypot(*DEFAULT_BODY_CM)
+        lo, hi = pts.min(axis=0) - reach, pts.max(axis=0) + reach
+        assert lines[..., 0].min() <= lo[0] and hi[0] <= lines[..., 0].max()
+        assert lines[..., 1].min() <= lo[1] and hi[1] <= lines[..., 1].max()
     failed = entity_table(rec, "world/trials/straight/failed", "run")
     assert failed.column("Points2D:labels").to_pylist()[0] == ["run 0 failed"]
     assert entity_table(rec, "world/trials/straight/end", "run") is None  # none finished

@@ -25,6 +25,7 @@ The file is written as ``NAME.partial.rrd`` and renamed when whole
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -155,10 +156,13 @@ def _log_traces(rec: Any, base: str, traced: list[RunResult], color: tuple[int, 
 
     from workbench.recording.entities import send_points, send_pose_rows, time_indexes
     from workbench.recording.geometry import body_outlines
+    from workbench.recording.robot_streams import DEFAULT_BODY_CM
 
     robot = f"{base}/robots/1"
+    length_cm, width_cm = DEFAULT_BODY_CM
+    reach_cm = 0.5 * math.hypot(length_cm, width_cm)  # the body's corners from its centre
     rec.log(f"{robot}/true/body", rr.LineStrips2D(
-        [body_outlines(np.zeros(1), np.zeros(1), np.zeros(1), 24.0, 22.0)[0]],
+        [body_outlines(np.zeros(1), np.zeros(1), np.zeros(1), length_cm, width_cm)[0]],
         radii=rr.Radius.ui_points(1.0), colors=color), rr.Arrows2D(
         origins=[[0.0, 0.0]], vectors=[[15.0, 0.0]], radii=rr.Radius.ui_points(1.5),
         colors=color), static=True)
@@ -176,7 +180,8 @@ def _log_traces(rec: Any, base: str, traced: list[RunResult], color: tuple[int, 
                     mm_to_cm(tr["est_y_mm"]))
         strip = mm_to_cm(np.column_stack((tr["true_x_mm"], tr["true_y_mm"]))[::TRAIL_EVERY])
         strips.append(strip)
-        area.add(strip)
+        area.add(strip - reach_cm)  # the body drawn on the trail stays inside the frame
+        area.add(strip + reach_cm)
     if strips:
         rec.send_columns(f"{robot}/trail", indexes=[rr.TimeColumn(RUN, sequence=np.array(
             [r.run for r in traced], dtype=np.int64))],
