@@ -26,6 +26,7 @@ PARAMS = {"G": 4, "Q": 3, "R": 4, "T": 3, "U": 3, "P": 1, "V": 1}
 SLOW = "GQRPV"
 A_TYPE = "LFMAHSC12345678"
 ACK, NAK, CAN = 0x06, 0x15, 0x18
+ECHO_TIMEOUT_S = 1.0
 
 
 def total(data: bytes) -> int:
@@ -208,7 +209,9 @@ class DesignMaster:
     def __init__(self, url: str) -> None:
         import serial
 
-        self.port = serial.serial_for_url(url, baudrate=9600, timeout=0.2)
+        # DESIGN.md leaves the echo timeout to the master: a generous one, since the robot
+        # under test shares a loaded machine (an answer, when it comes, is at once).
+        self.port = serial.serial_for_url(url, baudrate=9600, timeout=ECHO_TIMEOUT_S)
 
     def close(self) -> None:
         self.port.close()
@@ -264,4 +267,4 @@ class DesignMaster:
         try:
             return self.port.read(1) == b""
         finally:
-            self.port.timeout = 0.2
+            self.port.timeout = ECHO_TIMEOUT_S

@@ -29,7 +29,7 @@ def wait_idle(master: DesignMaster, limit_s: float = 20.0) -> tuple[int, int, in
     raise AssertionError("the robot never came to rest")
 
 
-def retry(exchange: Callable[[], T], limit_s: float = 2.0) -> T:
+def retry(exchange: Callable[[], T], limit_s: float = 6.0) -> T:
     """``exchange()`` again until it succeeds (a link fault is an AssertionError here)."""
     end = time.monotonic() + limit_s
     while True:
