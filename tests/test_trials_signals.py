@@ -50,10 +50,15 @@ def poll(condition, deadline_s: float) -> bool:  # type: ignore[no-untyped-def]
     return bool(condition())
 
 
+RUNS = 30000
+"""Enough lane changes that the trial is still running when the signal comes, however fast the
+lockstep kernel (about 1,300 runs/s here) and however loaded the machine."""
+
+
 def start_trial(tmp_path) -> tuple[subprocess.Popen, set[int]]:  # type: ignore[no-untyped-def]
     proc = subprocess.Popen(
         [sys.executable, "-c", "from workbench.cli import main; main()", "trial",
-         "lane-change", "--n", "3000", "--out", str(tmp_path / "reports")],
+         "lane-change", "--n", str(RUNS), "--out", str(tmp_path / "reports")],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
         start_new_session=True)
     cores = len(os.sched_getaffinity(0))  # the pool starts one worker per core
@@ -78,7 +83,7 @@ def test_a_signal_ends_the_trial_and_its_workers_with_a_line_that_says_so(tmp_pa
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 128 + signum, err
-    assert "workbench: interrupted (" in err and "workbench trial lane-change --n 3000" in err
+    assert "workbench: interrupted (" in err and f"workbench trial lane-change --n {RUNS}" in err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
     assert poll(lambda: not any(alive(w) for w in workers), 30.0), workers
     assert not (tmp_path / "reports").exists() or not any((tmp_path / "reports").iterdir())
