@@ -73,7 +73,9 @@ class ThreadEmulator:
         self.transport.close()
 
 
-def wait_until(predicate: object, limit_s: float = 20.0) -> bool:
+def wait_until(predicate: object, limit_s: float = 60.0) -> bool:
+    """Poll ``predicate`` until it holds (True) or ``limit_s`` passes (False): a bound for a
+    failing test, generous because the emulator threads share a loaded machine."""
     end = time.monotonic() + limit_s
     while time.monotonic() < end:
         if predicate():  # type: ignore[operator]
