@@ -32,6 +32,12 @@ not starve the emulator thread into a fault."""
 FAST_CHECKED = LinkConfig(baud=115200, echo_timeout_s=0.3, reply_timeout_s=0.3, attempts=3,
                           resync_s=0.05, dialect=CHECKED)
 """The checked dialect: the emulator tells its true pose (Y) there."""
+PATIENT_CHECKED = LinkConfig(baud=115200, echo_timeout_s=1.0, reply_timeout_s=1.0, attempts=5,
+                             resync_s=0.05, dialect=CHECKED)
+"""For the robot that must go on while another fails beside it: its emulator thread shares
+the test process with two polling threads, and under -n 4 on a loaded machine 3 x 0.3 s went
+by without its echo (a fault of the load, not of the link); patient timeouts cost nothing
+while it answers."""
 SQUARE = [c.Go(1000.0, 0.0, 0.0, -200.0), *[c.GoRel(0.0, 1000.0, math.pi / 2, -200.0)] * 3,
           c.Stop(0.0, 0.0, -math.pi / 2)]
 
@@ -217,7 +223,7 @@ def test_a_dead_port_marks_its_robot_error_while_the_other_robot_goes_on() -> No
     quick = LinkConfig(baud=115200, echo_timeout_s=0.1, reply_timeout_s=0.1, attempts=3,
                        resync_s=0.05, dialect=CHECKED)  # nobody answers: nothing to starve
     dead = SerialRobot(1, MasterLink(dead_device, quick), poll_hz=50.0)
-    live = SerialRobot(2, MasterLink(emu.device, FAST_CHECKED), poll_hz=50.0)
+    live = SerialRobot(2, MasterLink(emu.device, PATIENT_CHECKED), poll_hz=50.0)
     try:
         assert wait_until(live.is_idle)
         live.send_fast(c.Logon())
@@ -274,7 +280,7 @@ def test_an_emulator_killed_mid_run_is_a_closed_port_and_the_other_robot_goes_on
                              "--dialect", "checked")
     emu = ThreadEmulator(seed=7, robot_id=2, dialect=CHECKED)
     doomed = SerialRobot(1, MasterLink(device, FAST_CHECKED), poll_hz=50.0)
-    live = SerialRobot(2, MasterLink(emu.device, FAST_CHECKED), poll_hz=50.0)
+    live = SerialRobot(2, MasterLink(emu.device, PATIENT_CHECKED), poll_hz=50.0)
     try:
         assert wait_until(doomed.is_idle) and wait_until(live.is_idle)
         for robot in (doomed, live):
