@@ -71,10 +71,9 @@ path pose and the target, and instead ``frame``, the number of the path frame
 
 STORED_INDEX = {name: i for i, name in enumerate(STORED)}
 STORED_WIDTH = len(STORED)
-_BLOCKS = [(INDEX["time_s"], STORED_INDEX["time_s"], 7),
-           (INDEX["cmd_left_mm_s"], STORED_INDEX["cmd_left_mm_s"], WIDTH - INDEX["cmd_left_mm_s"])]
-"""The columns copied as they are stored: (first column, first stored column, how many)."""
-assert all(COLUMNS[to + i] == STORED[frm + i] for to, frm, k in _BLOCKS for i in range(k))
+_DERIVED = ("path_x_mm", "path_y_mm", "path_theta_rad", "target_x_mm", "target_y_mm")
+"""The columns computed when read, not stored."""
+assert set(COLUMNS) - set(STORED) == set(_DERIVED)
 
 BLOCK_ROWS = 4096
 ROW = struct.Struct(f"={STORED_WIDTH}d")
@@ -170,32 +169,33 @@ class Telemetry:
         array, in column-major order: each column contiguous). Rows let go by
         :meth:`release` are not there any more: the table then starts at the first kept
         row."""
-        return self._derive(self.stored(start))
+        cols = self.columns(start)
+        out = np.empty((WIDTH, len(cols["time_s"])))
+        for i, name in enumerate(COLUMNS):
+            out[i] = cols[name]
+        return out.T
 
-    def _derive(self, raw: np.ndarray) -> np.ndarray:
-        """The :data:`COLUMNS` of stored rows: copied, and the path pose and the target from
-        the frames (``Executive.path_pose`` and ``Executive.target``, on arrays). Built
-        column by column ((WIDTH, n), each column contiguous) and handed out transposed."""
-        cols = np.empty((WIDTH, len(raw)))
-        for to, frm, k in _BLOCKS:
-            cols[to:to + k] = raw[:, frm:frm + k].T
+    def _derived(self, raw: np.ndarray) -> dict[str, np.ndarray]:
+        """The path pose and the target of stored rows, from the frames
+        (``Executive.path_pose`` and ``Executive.target``, on arrays)."""
         if not len(raw):
-            return cols.T
+            return {name: np.empty(0) for name in _DERIVED}
         frames = np.array(self._frames).reshape(-1, 5).T  # x, y, theta, cos, sin
         s = STORED_INDEX
         i = raw[:, s["frame"]].astype(np.intp)
         fx, fy, ft, fc, fs = (np.take(v, i) for v in frames)
-        dx, dy = cols[INDEX["est_x_mm"]] - fx, cols[INDEX["est_y_mm"]] - fy
-        cols[INDEX["path_x_mm"]] = fc * dx + fs * dy
-        cols[INDEX["path_y_mm"]] = -fs * dx + fc * dy
-        cols[INDEX["path_theta_rad"]] = np.remainder(
-            cols[INDEX["est_theta_rad"]] - ft + math.pi, TWO_PI) - math.pi
+        dx, dy = raw[:, s["est_x_mm"]] - fx, raw[:, s["est_y_mm"]] - fy
         i = np.maximum(raw[:, s["aim_frame"]].astype(np.intp), 0)
         ax, ay, _, ac, as_ = (np.take(v, i) for v in frames)
         xd, yd = raw[:, s["aim_x_mm"]], raw[:, s["aim_y_mm"]]  # NaN without a target
-        cols[INDEX["target_x_mm"]] = ax + ac * xd - as_ * yd
-        cols[INDEX["target_y_mm"]] = ay + as_ * xd + ac * yd
-        return cols.T
+        return {
+            "path_x_mm": fc * dx + fs * dy,
+            "path_y_mm": -fs * dx + fc * dy,
+            "path_theta_rad": np.remainder(raw[:, s["est_theta_rad"]] - ft + math.pi, TWO_PI)
+            - math.pi,
+            "target_x_mm": ax + ac * xd - as_ * yd,
+            "target_y_mm": ay + as_ * xd + ac * yd,
+        }
 
     def release(self, before: int) -> None:
         """Let go of the sealed blocks whose rows all lie before row ``before`` (a consumer,
@@ -213,9 +213,13 @@ class Telemetry:
         return self._released
 
     def columns(self, start: int = 0) -> dict[str, np.ndarray]:
-        """Rows from ``start`` on, as a dict of 1-D arrays by column name."""
-        table = self.table(start)
-        return {name: table[:, i] for i, name in enumerate(COLUMNS)}
+        """Rows from ``start`` on, as a dict of 1-D arrays by column name (the stored columns
+        as views into one new array of the rows: no copy each; the path pose and the target
+        computed)."""
+        raw = self.stored(start)
+        cols = {name: raw[:, STORED_INDEX[name]] for name in COLUMNS if name in STORED_INDEX}
+        cols.update(self._derived(raw))
+        return {name: cols[name] for name in COLUMNS}
 
     def copy(self) -> Telemetry:
         """An independent copy."""
