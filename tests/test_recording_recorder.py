@@ -32,6 +32,7 @@ SQUARE_CMDS = [c.Logon(), c.Go(1000.0, 0.0, 0.0, -200.0),
 def _record(session: Session, path: Path, commands, robot_id: int = 1, **options):
     recorder = SessionRecorder.open(save=path, **options)
     recorder.attach(session)
+    session.resync_clock()  # as run does: a paced session's clock starts with the commands
     try:
         session.execute((robot_id, cmd) for cmd in commands)
     finally:
