@@ -53,16 +53,9 @@ INDEX = {name: i for i, name in enumerate(COLUMNS)}
 WIDTH = len(COLUMNS)
 
 STORED: tuple[str, ...] = (
-    "time_s",
-    "true_x_mm", "true_y_mm", "true_theta_rad",
-    "est_x_mm", "est_y_mm", "est_theta_rad",
+    *COLUMNS[:INDEX["path_x_mm"]],  # time, true and estimated pose
     "frame", "aim_x_mm", "aim_y_mm", "aim_frame",
-    "cmd_left_mm_s", "cmd_right_mm_s",
-    "actual_left_mm_s", "actual_right_mm_s",
-    "pulses_left", "pulses_right",
-    "status", "active_seq", "fifo_depth",
-    "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm",
-    "sonar_x_mm", "sonar_y_mm",
+    *COLUMNS[INDEX["cmd_left_mm_s"]:],  # wheels, pulses, status, sonar
 )
 """A row as :meth:`Telemetry.append` takes it: the columns of :data:`COLUMNS` but for the
 path pose and the target, and instead ``frame``, the number of the path frame

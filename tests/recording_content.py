@@ -71,3 +71,25 @@ def content_digest(path: Path) -> dict[str, str]:
                 h.update(part)
             out[f"{entity} {name}"] = f"{len(times)}:{h.hexdigest()[:16]}"
     return out
+
+
+def main() -> None:
+    """Write the digest of the square's recording (tests/test_recording_square.py) to
+    tests/data/recording_square_content.json: for a change to what the simulation does,
+    after checking that the recording itself is recorded as before."""
+    import json
+    import tempfile
+
+    from tests.test_recording_square import ROOT, ROUND3, record_square
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "square.rrd"
+        record_square(path, profile=str(ROUND3))  # the profile the test's fixture uses
+        digest = content_digest(path)
+    out = ROOT / "tests" / "data" / "recording_square_content.json"
+    out.write_text(json.dumps(digest, indent=1, sort_keys=True) + "\n")
+    print(f"{out}: {len(digest)} columns")
+
+
+if __name__ == "__main__":
+    main()

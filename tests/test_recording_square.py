@@ -249,7 +249,9 @@ def test_the_layout_view_shows_each_trail_whole_up_to_the_cursor(square):
 def test_the_square_holds_the_rows_and_values_it_held_before_the_lean_recording(square):
     """The recording's content (rows, times, values to float32, text) per entity and column,
     against a digest of the same session recorded by the code before the per-tick costs were
-    cut (tests/data/recording_square_content.json, made with tests/recording_content.py)."""
+    cut (tests/data/recording_square_content.json, made with tests/recording_content.py). A
+    change to what the simulation does, not to how it is recorded, writes it again:
+    ``python -m tests.recording_content``."""
     import json
 
     from tests.recording_content import content_digest
