@@ -87,7 +87,7 @@ def main() -> None:
         record_square(path, profile=str(ROUND3))  # the profile the test's fixture uses
         digest = content_digest(path)
     out = ROOT / "tests" / "data" / "recording_square_content.json"
-    out.write_text(json.dumps(digest, indent=1, sort_keys=True) + "\n")
+    out.write_text(json.dumps(digest, indent=1, sort_keys=True))
     print(f"{out}: {len(digest)} columns")
 
 
