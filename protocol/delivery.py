@@ -85,7 +85,8 @@ class Ledger:
     commands delivered since a status word last said IDLE (work a CANCEL would lose);
     ``unknown``: commands of a delivery whose fate the link could not find out (the count
     could not be read after it): the count may be ``expected`` or that much more until the
-    feeder settles it (:meth:`protocol.feeder.Feeder.settle`)."""
+    feeder settles it (:meth:`protocol.feeder.Feeder.settle`); ``in_doubt``: commands of the
+    delivery being settled now (they may be in the FIFO already)."""
 
     known: RobotStatus | None = None
     expected: int | None = None
@@ -93,6 +94,13 @@ class Ledger:
     mismatch: bool = False
     since_idle: int = 0
     unknown: int = 0
+    in_doubt: int = 0
+
+    def at_risk(self) -> int:
+        """Commands that may be in the robot's FIFO now, as far as the master can tell:
+        delivered since a status word said IDLE, or in a delivery whose fate is open. A
+        CANCEL the robot took from line noise loses up to this many."""
+        return self.since_idle + self.in_doubt + self.unknown
 
     def observe(self, status: RobotStatus, check: bool = True) -> None:
         """A status word arrived. ``check``: compare its count with the expected one (a
@@ -188,6 +196,17 @@ def deliver(line: Line, cmds: Sequence[Command]) -> RobotStatus:
 
 def _send(line: Line, request: Params | Run, n: int, count0: int,
           base: RobotStatus) -> RobotStatus:
+    """Deliver ``request`` (n commands; the count was ``count0`` before); while it is in
+    doubt its commands count as work a forged CANCEL could take (``Ledger.in_doubt``)."""
+    line.ledger.in_doubt = n
+    try:
+        return _send_once(line, request, n, count0, base)
+    finally:
+        line.ledger.in_doubt = 0
+
+
+def _send_once(line: Line, request: Params | Run, n: int, count0: int,
+               base: RobotStatus) -> RobotStatus:
     ledger, stats = line.ledger, line.stats
     what = line.name(request)
     last = Transient("no-echo", "never tried")

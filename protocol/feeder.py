@@ -25,8 +25,9 @@ from protocol.port import RobotStatus
 from robot.commands import Command
 from robot.errors import FifoFull
 
-FATAL_REASONS = ("port-closed", "count", "dialect")
-"""Link faults a retry cannot cure: the feeder raises them at once."""
+FATAL_REASONS = ("port-closed", "count", "dialect", "noise")
+"""Link faults a retry cannot cure: the feeder raises them at once (a forged CANCEL the
+session must hear of, too: what it emptied is gone)."""
 
 
 class Feeder:
@@ -67,12 +68,16 @@ class Feeder:
         """A batch whose arrival the accepted count has not yet confirmed or refuted."""
         return self._unverified > 0
 
-    def settle(self) -> None:
-        """Find out, from the accepted count, whether a batch of unknown fate arrived."""
+    def settle(self) -> bool:
+        """Find out, from the accepted count, whether a batch of unknown fate arrived; False
+        while it stays unknown (the count read failed: a missed poll, tried again next
+        step, :mod:`protocol.patience`)."""
         k = self._unverified
         if not k:
-            return
-        state = self.link.state()
+            return True
+        state = self.link.patience.read(self.link.state)
+        if state is None:
+            return False
         delta = (state.count - self._count0) % 256
         if delta == k:
             for _ in range(k):
@@ -87,14 +92,19 @@ class Feeder:
             self.link.ledger.expected = self._count0
         self._unverified = 0
         self.link.ledger.unknown = 0
+        return True
 
     def _room(self, refresh: bool) -> tuple[int, int]:
         """(room to fill, the accepted count before) from the link's knowledge, read afresh
-        when asked or when it says there is none."""
+        when asked or when it says there is none; no room when that read failed (a missed
+        poll)."""
         known = self.link.known
         if (known is None or self.link.ledger.expected is None or refresh or self._stale
                 or known.room == 0):
-            known = self.link.state()
+            read = self.link.patience.read(self.link.state)
+            if read is None:
+                return 0, 0
+            known = read
             self._stale = False
         expected = self.link.ledger.expected
         count0 = known.count if expected is None else expected
@@ -106,8 +116,7 @@ class Feeder:
         ``refresh``: ask for the room even if the last known state says there is none (the
         robot drains its FIFO as it drives). Raises LinkFault when the link is beyond repair,
         robot.errors.CommandRefused when the robot refuses (e.g. not logged on)."""
-        self.settle()
-        if not self.outbox or self.link.now() < self._retry_at:
+        if not self.settle() or not self.outbox or self.link.now() < self._retry_at:
             return 0
         room, count0 = self._room(refresh)
         k = min(len(self.outbox), room, self.batch)
@@ -124,10 +133,12 @@ class Feeder:
                 self._retry_at = self.link.now() + self.full_retry_s
             return 0
         except LinkFault as fault:
-            if fault.reason in FATAL_REASONS:
+            if fault.reason in FATAL_REASONS and fault.reason != "noise":
                 raise
-            self._unverified = k
+            self._unverified = k  # its fate is open: the count settles it before a resend
             self._count0 = count0
+            if fault.reason == "noise":
+                raise
             self._failures = self._failures + 1 if self.batch == 1 else 0
             self.batch = max(1, self.batch // 2)
             if self._failures >= self.max_failures:

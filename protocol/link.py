@@ -32,6 +32,7 @@ from protocol.packets import (
     Simple,
     TruthReply,
 )
+from protocol.patience import Patience
 from protocol.port import PORT_ERRORS, LinkConfig, Port, RobotStatus, open_port
 from protocol.translate import poses_from_truth, report_from_reply, to_packet
 from robot import commands as c
@@ -65,6 +66,7 @@ class MasterLink:
         self._truth_supported: bool | None = (
             None if wire.TRUTH_CODE in self.dialect.queries else False)
         self.stats = LinkStats()
+        self.patience = Patience(url)  # failed status reads in a row, shared by their readers
         self.ledger = Ledger()
         self.intent = Intent()
         self._forged = ""  # A commands the robot took from noise, not yet undone
@@ -211,9 +213,9 @@ class MasterLink:
         if not self._forged or self._repairing:
             return
         codes, self._forged = self._forged, ""
-        if "C" in codes and self.ledger.since_idle:
+        if "C" in codes and self.ledger.at_risk():
             raise LinkFault("noise", self.url, "line noise reached the robot as CANCEL; its "
-                            f"queued commands (up to {self.ledger.since_idle}) may be gone. "
+                            f"queued commands (up to {self.ledger.at_risk()}) may be gone. "
                             "The paper dialect cannot prevent this on a noisy line: use "
                             "--dialect checked on both ends")
         self._repairing = True

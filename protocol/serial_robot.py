@@ -292,10 +292,17 @@ class SerialRobot:
             self._status_after = self._changes
 
     def _poll(self) -> None:
+        """GGET (and GET every ``path_every`` polls). A poll whose exchange fails is missed
+        and tried next period; ``link.patience.limit`` failures in a row end the link."""
         self.polls += 1
-        self._note_report(self.link.pose("reference"), "ref")
+        read = self.link.patience.read
+        report = read(lambda: self.link.pose("reference"))
+        if report is not None:
+            self._note_report(report, "ref")
         if self.polls % self.path_every == 1 or self.path_every == 1:
-            self._note_report(self.link.pose("path"), "path")
+            report = read(lambda: self.link.pose("path"))
+            if report is not None:
+                self._note_report(report, "path")
 
     def _check_idle(self) -> None:
         with self._lock:
@@ -305,9 +312,17 @@ class SerialRobot:
         if not ready:
             return
         # Both poses read again after the IDLE word: the last poll's GGET may have come
-        # before the motion ended and only its GET after (then the estimate is stale).
-        self._note_report(self.link.pose("reference"), "ref")
-        self._note_report(self.link.pose("path"), "path")
+        # before the motion ended and only its GET after (then the estimate is stale). A
+        # missed read (noise) leaves the robot not yet idle: the next period tries again.
+        read = self.link.patience.read
+        estimate = read(lambda: self.link.pose("reference"))
+        if estimate is None:
+            return
+        self._note_report(estimate, "ref")
+        report = read(lambda: self.link.pose("path"))
+        if report is None:
+            return
+        self._note_report(report, "path")
         true: Pose | None = None
         estimated = None
         if self._truth:
