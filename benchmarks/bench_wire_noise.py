@@ -11,9 +11,16 @@ byte 0.25%, and one write in 500 stalls 30 ms; "5%" is five times that.
 
 Commands are realistic: GO and STOP to poses within 5 m with headings up to 180 degrees,
 GOREL by up to 3 m and 90 degrees, exits of 0.5..5 m, SPIN up to 180 degrees, VELOCITY
-200..1000 mm/s. After a give-up (a LinkFault) the session carries on, as one restarted would;
-after a CANCEL that line noise forged (paper only; the master reports it) the lost commands
-are queued again, as the person who read the report would.
+200..1000 mm/s. The session rides out failed status polls as SerialRobot does
+(protocol/patience.py); after a give-up (a LinkFault that reaches the session) it carries on,
+as one restarted would. Commands a CANCEL forged by line noise emptied out of the FIFO are
+not sent again: the master's report of it (paper only) is what is measured.
+
+What the robot carried out is aligned with what was sent by content and order (realistic
+commands do not repeat), so that lost, doubled and altered are counted exactly over the whole
+run; lost commands are split into those the master reported (a forged CANCEL it told the
+session of: the robot's log of what each CANCEL emptied, reported within ``REPORTED_WITHIN_S``
+of line time) and those lost silently.
 
 Run:  python benchmarks/bench_wire_noise.py [--commands 1000000] [--jobs 2] [--every 50000]
 """
@@ -25,6 +32,7 @@ import math
 import sys
 import time
 from collections import Counter
+from collections.abc import Callable, Hashable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from protocol.dialect import dialect_named
 from protocol.errors import LinkFault
-from protocol.faults import FaultRates, MemoryLine
+from protocol.faults import FaultRates, MemoryLine, VirtualClock
 from protocol.feeder import Feeder
 from protocol.link import LinkConfig, MasterLink
 from protocol.servant import RobotServant
@@ -77,6 +85,26 @@ def realistic(rng: np.random.Generator) -> c.Command:
     return c.Velocity(float(rng.integers(200, 1001)))
 
 
+REPORTED_WITHIN_S = 2.0
+"""A CANCEL's losses count as reported when the master reported a forged CANCEL this soon
+after it (line time): the master finds it at its next exchanges."""
+
+
+class CancelLog(FifoRobot):
+    """FifoRobot that keeps, for every CANCEL that emptied work out of its FIFO, when (line
+    time) and what."""
+
+    def __init__(self, clock: Callable[[], float], **kwargs: int) -> None:
+        super().__init__(**kwargs)
+        self.clock = clock
+        self.cancels: list[tuple[float, list[c.Command]]] = []
+
+    def _fast(self, cmd: c.Command) -> None:
+        if isinstance(cmd, c.Cancel) and self.fifo:
+            self.cancels.append((self.clock(), list(self.fifo)))
+        super()._fast(cmd)
+
+
 @dataclass
 class Outcome:
     """What one configuration measured."""
@@ -87,15 +115,18 @@ class Outcome:
     line_s: float = 0.0
     wall_s: float = 0.0
     altered: int = 0
-    lost: int = 0
+    lost_silent: int = 0
+    lost_reported: int = 0
     doubled: int = 0
+    extra: int = 0
     give_ups: int = 0
     give_up_reasons: Counter[str] = field(default_factory=Counter)
-    noise_cancels: int = 0
-    requeued: int = 0
+    missed_polls: int = 0
+    noise_reports: list[float] = field(default_factory=list)
     forged: Counter[str] = field(default_factory=Counter)
     faults: dict[str, int] = field(default_factory=dict)
     examples: list[str] = field(default_factory=list)
+    give_up_examples: dict[str, str] = field(default_factory=dict)
 
     def per_million(self, n: int) -> float:
         return 1e6 * n / max(1, self.commands)
@@ -108,7 +139,8 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
     """Feed ``n`` realistic slow commands through a line damaged at ``percent`` %; every
     ``every`` commands (0: never) print an interim line of what the robot has carried out."""
     dialect = dialect_named(dialect_name)
-    robot = FifoRobot(capacity=32, work_polls=1)
+    clock = VirtualClock()
+    robot = CancelLog(clock, capacity=32, work_polls=1)
     servant = RobotServant(robot, truth=False, dialect=dialect)
 
     def poll(data: bytes) -> bytes:
@@ -117,7 +149,8 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
         return out
 
     line = MemoryLine(poll, np.random.default_rng([seed, 1]), rates_at(percent), baud=9600,
-                      quiet=lambda: not robot.fifo and servant.end.state == "idle")
+                      quiet=lambda: not robot.fifo and servant.end.state == "idle",
+                      clock=clock)
     link = MasterLink(line.name, LinkConfig(dialect=dialect), port=line,  # type: ignore[arg-type]
                       clock=line.clock, sleep=line.sleep)
     feeder = Feeder(link, max_batch=16)
@@ -131,7 +164,7 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
     while len(sent) < n or feeder.pending() or feeder.unsettled:
         if every and len(robot.done) >= next_report:
             next_report += every
-            print(_interim(out, sent, robot, line.clock.t, time.perf_counter() - t0), flush=True)
+            print(_interim(out, robot, line.clock.t, time.perf_counter() - t0), flush=True)
         while len(feeder.outbox) < 20 and len(sent) < n:
             cmd = realistic(rng)
             feeder.outbox.append(cmd)
@@ -141,7 +174,7 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
                 line.sleep(0.01)
             if line.clock.t >= next_poll:
                 next_poll = line.clock.t + POLL_S
-                link.pose()
+                link.patience.read(link.pose)
         except LinkFault as fault:
             _gave_up(fault, robot, feeder, link, out)
         except CommandRefused as exc:  # a forged LOGOFF the master has not undone yet
@@ -154,19 +187,19 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
     out.line_s = line.clock.t
     out.wall_s = time.perf_counter() - t0
     out.faults = dict(link.stats.faults)
+    out.missed_polls = link.patience.missed
     _compare(sent, robot, out)
     return out
 
 
-def _interim(out: Outcome, sent: list[c.Command], robot: FifoRobot, line_s: float,
-             wall_s: float) -> str:
-    """What the robot has carried out so far: altered among them, give-ups so far."""
-    done = robot.done
-    altered = sum(to_packet(a) != to_packet(b) for a, b in zip(sent, done, strict=False))
-    return (f"  [{out.dialect} at {out.percent:g}%: {len(done):,} carried out in "
-            f"{line_s / 3600:.2f} h of line time, {wall_s:.0f} s wall: altered {altered} "
-            f"({1e6 * altered / max(1, len(done)):.1f} per million), give-ups {out.give_ups} "
-            f"({3600.0 * out.give_ups / max(1e-9, line_s):.1f} per hour)]")
+def _interim(out: Outcome, robot: FifoRobot, line_s: float, wall_s: float) -> str:
+    """Progress so far: carried out, give-ups, forged CANCELs that emptied work."""
+    done = len(robot.done)
+    return (f"  [{out.dialect} at {out.percent:g}%: {done:,} carried out in "
+            f"{line_s / 3600:.2f} h of line time, {wall_s:.0f} s wall: give-ups "
+            f"{out.give_ups} ({3600.0 * out.give_ups / max(1e-9, line_s):.1f} per hour), "
+            f"CANCELs that emptied work {len(getattr(robot, 'cancels', []))}, reported "
+            f"{len(out.noise_reports)}]")
 
 
 def _keep_trying(action: object, cmd: c.Command, out: Outcome) -> None:
@@ -184,11 +217,9 @@ def _gave_up(fault: LinkFault, robot: FifoRobot, feeder: Feeder, link: MasterLin
              out: Outcome) -> None:
     out.give_ups += 1
     out.give_up_reasons[fault.reason] += 1
-    if fault.reason == "noise":  # reported: queue what the CANCEL took out of the FIFO again
-        out.noise_cancels += 1
-        out.requeued += len(robot.cancelled)
-        feeder.outbox.extendleft(reversed(robot.cancelled))
-        robot.cancelled.clear()
+    out.give_up_examples.setdefault(fault.reason, f"{fault!s} (at {link.now():.1f} s)")
+    if fault.reason == "noise":  # reported: what the CANCEL emptied is not sent again
+        out.noise_reports.append(link.now())
     if fault.reason in ("count", "noise"):  # the session starts again from what it reads
         link.ledger.expected = None
         link.ledger.trusted = None
@@ -197,20 +228,89 @@ def _gave_up(fault: LinkFault, robot: FifoRobot, feeder: Feeder, link: MasterLin
         _keep_trying(link.command, c.Logon(), out)
 
 
-def _compare(sent: list[c.Command], robot: FifoRobot, out: Outcome) -> None:
-    """Carried out against sent: lost, doubled (by position, types and order), altered."""
-    done = robot.done
-    silently_lost = robot.cancelled  # cancelled by noise the master never noticed
-    out.lost = len(silently_lost) + max(0, len(sent) - len(done) - len(silently_lost))
-    out.doubled = max(0, len(done) - len(sent))
-    for a, b in zip(sent, done, strict=False):
-        if to_packet(a) != to_packet(b):
-            out.altered += 1
-            if len(out.examples) < 4:
-                out.examples.append(f"{a} became {b}")
+def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
+    """Carried out against sent, aligned by content and order: lost (silently, or in a
+    CANCEL the master reported), doubled, altered; the A commands the robot took from noise."""
+    sent_keys = [to_packet(x) for x in sent]
+    aligned = align(sent_keys, [to_packet(x) for x in robot.done])
+    out.altered = len(aligned.altered)
+    out.doubled = len(aligned.doubled)
+    out.extra = len(aligned.extra)
+    reported = {id(cmd) for when, cmds in robot.cancels for cmd in cmds
+                if any(when <= t <= when + REPORTED_WITHIN_S for t in out.noise_reports)}
+    reported_keys = {to_packet(cmd) for when, cmds in robot.cancels for cmd in cmds
+                     if id(cmd) in reported}
+    lost = [sent_keys[i] for i in aligned.lost]
+    out.lost_reported = sum(key in reported_keys for key in lost)
+    out.lost_silent = len(lost) - out.lost_reported
+    for i, j in aligned.altered[:4]:
+        out.examples.append(f"{sent[i]} became {robot.done[j]}")
     for cmd in robot.fast:
         if not isinstance(cmd, c.Logon):
             out.forged[cmd.mnemonic] += 1
+
+
+@dataclass
+class Alignment:
+    """What the robot carried out against what was sent, aligned by content and order.
+
+    ``lost``: indices into ``sent`` never carried out; ``doubled``: carried-out items equal
+    to a sent item already matched; ``altered``: pairs (sent index, carried-out index) of an
+    item carried out in a sent item's place with other values; ``extra``: carried out,
+    never sent, in no sent item's place."""
+
+    matched: int = 0
+    lost: list[int] = field(default_factory=list)
+    doubled: list[int] = field(default_factory=list)
+    altered: list[tuple[int, int]] = field(default_factory=list)
+    extra: list[int] = field(default_factory=list)
+
+
+def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) -> Alignment:
+    """Align ``done`` (what the robot carried out, in order) with ``sent`` (what was queued,
+    in order). Items are compared by value (wire packets: realistic commands almost never
+    repeat). At a difference it looks up to ``window`` items ahead on both sides: ``sent``
+    resuming further on means items were lost, ``done`` resuming further on means items
+    were doubled or came from nowhere, neither means one item was altered."""
+    out = Alignment()
+    seen: set[Hashable] = set()
+    i = j = 0
+    while i < len(sent) and j < len(done):
+        if sent[i] == done[j]:
+            seen.add(sent[i])
+            out.matched += 1
+            i += 1
+            j += 1
+            continue
+        skip_sent = _ahead(sent, i, done[j], window)
+        skip_done = _ahead(done, j, sent[i], window)
+        if skip_sent is not None and (skip_done is None or skip_sent <= skip_done):
+            out.lost += range(i, i + skip_sent)
+            i += skip_sent
+        elif skip_done is not None:
+            for k in range(j, j + skip_done):
+                (out.doubled if done[k] in seen else out.extra).append(k)
+            j += skip_done
+        elif done[j] in seen:
+            out.doubled.append(j)
+            j += 1
+        else:
+            out.altered.append((i, j))
+            seen.add(sent[i])
+            i += 1
+            j += 1
+    out.lost += range(i, len(sent))
+    for k in range(j, len(done)):
+        (out.doubled if done[k] in seen else out.extra).append(k)
+    return out
+
+
+def _ahead(items: Sequence[Hashable], start: int, want: Hashable, window: int) -> int | None:
+    """How many items after ``start`` (1..window) ``want`` first appears, or None."""
+    for k in range(1, min(window, len(items) - start - 1) + 1):
+        if items[start + k] == want:
+            return k
+    return None
 
 
 def report(o: Outcome) -> str:
@@ -219,13 +319,17 @@ def report(o: Outcome) -> str:
     lines = [
         f"{o.dialect} at {o.percent:g}%: {o.commands:,} commands in {o.line_s / 3600:.2f} h "
         f"of line time ({o.commands / o.line_s:.1f}/s; {o.wall_s:.0f} s wall)",
-        f"  altered {o.altered} ({o.per_million(o.altered):.1f} per million), lost "
-        f"{o.lost}, doubled {o.doubled}",
-        f"  give-ups {o.give_ups} ({o.per_hour(o.give_ups):.1f} per hour): {reasons}",
-        f"  A commands the robot took from noise: {forged}; CANCELs reported "
-        f"{o.noise_cancels} ({o.requeued} commands queued again)",
+        f"  altered {o.altered} ({o.per_million(o.altered):.1f} per million), lost silently "
+        f"{o.lost_silent}, lost and reported {o.lost_reported}, doubled {o.doubled}, "
+        f"from nowhere {o.extra}",
+        f"  give-ups {o.give_ups} ({o.per_hour(o.give_ups):.1f} per hour): {reasons}; "
+        f"missed status polls ridden out {o.missed_polls} "
+        f"({o.per_hour(o.missed_polls):.1f} per hour)",
+        f"  A commands the robot took from noise: {forged}; forged CANCELs reported "
+        f"{len(o.noise_reports)}",
     ]
     lines += [f"  e.g. {e}" for e in o.examples]
+    lines += [f"  first {k} give-up: {v}" for k, v in sorted(o.give_up_examples.items())]
     return "\n".join(lines)
 
 
