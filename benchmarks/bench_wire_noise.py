@@ -255,9 +255,9 @@ class Alignment:
     """What the robot carried out against what was sent, aligned by content and order.
 
     ``lost``: indices into ``sent`` never carried out; ``doubled``: carried-out items equal
-    to a sent item already matched; ``altered``: pairs (sent index, carried-out index) of an
-    item carried out in a sent item's place with other values; ``extra``: carried out,
-    never sent, in no sent item's place."""
+    to one matched just before (indices into what was carried out); ``altered``: pairs
+    (sent index, carried-out index) of an item carried out in a sent item's place with other
+    values; ``extra``: carried out, never sent, in no sent item's place."""
 
     matched: int = 0
     lost: list[int] = field(default_factory=list)
@@ -268,16 +268,18 @@ class Alignment:
 
 def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) -> Alignment:
     """Align ``done`` (what the robot carried out, in order) with ``sent`` (what was queued,
-    in order). Items are compared by value (wire packets: realistic commands almost never
-    repeat). At a difference it looks up to ``window`` items ahead on both sides: ``sent``
-    resuming further on means items were lost, ``done`` resuming further on means items
-    were doubled or came from nowhere, neither means one item was altered."""
+    in order). Items are compared by value (wire packets). At a difference it looks up to
+    ``window`` items ahead on both sides: ``sent`` resuming further on means items were lost;
+    ``done`` resuming further on means the items skipped were doubled (each equal to one
+    carried out within the last ``window`` matches: a resend) or came from nowhere; neither
+    means one item was altered. (VELOCITY and SPIN values repeat over a long run, so only a
+    recent equal item counts as the original of a double.)"""
     out = Alignment()
-    seen: set[Hashable] = set()
+    last_match: dict[Hashable, int] = {}
     i = j = 0
     while i < len(sent) and j < len(done):
         if sent[i] == done[j]:
-            seen.add(sent[i])
+            last_match[sent[i]] = out.matched
             out.matched += 1
             i += 1
             j += 1
@@ -289,19 +291,17 @@ def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) 
             i += skip_sent
         elif skip_done is not None:
             for k in range(j, j + skip_done):
-                (out.doubled if done[k] in seen else out.extra).append(k)
+                recent = out.matched - last_match.get(done[k], -10 * window) <= window
+                (out.doubled if recent else out.extra).append(k)
             j += skip_done
-        elif done[j] in seen:
-            out.doubled.append(j)
-            j += 1
         else:
             out.altered.append((i, j))
-            seen.add(sent[i])
             i += 1
             j += 1
     out.lost += range(i, len(sent))
     for k in range(j, len(done)):
-        (out.doubled if done[k] in seen else out.extra).append(k)
+        recent = out.matched - last_match.get(done[k], -10 * window) <= window
+        (out.doubled if recent else out.extra).append(k)
     return out
 
 

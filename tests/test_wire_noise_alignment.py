@@ -1,0 +1,28 @@
+"""benchmarks/bench_wire_noise.py counts lost, doubled and altered commands over a whole run by
+aligning what the robot carried out with what was sent (content and order), not by position:
+one lost command no longer makes every later one count as altered."""
+
+from __future__ import annotations
+
+from benchmarks.bench_wire_noise import align
+
+
+def test_a_lost_command_is_one_lost_not_every_later_one_altered() -> None:
+    got = align(list(range(100)), [k for k in range(100) if k != 40])
+    assert (got.lost, got.altered, got.doubled, got.matched) == ([40], [], [], 99)
+
+
+def test_a_resent_batch_counts_as_doubled_and_an_altered_value_as_altered() -> None:
+    sent = list(range(10))
+    done = [0, 1, 2, 3, 2, 3, 4, 99, 6, 7, 8, 9]  # 2 and 3 again; 5 arrived as 99
+    got = align(sent, done)
+    assert got.doubled == [4, 5] and got.altered == [(5, 7)] and got.lost == []
+
+
+def test_a_value_seen_long_ago_is_not_a_double() -> None:
+    # VELOCITY values repeat over a long run: a stray equal to one matched 200 items back
+    # came from nowhere, it is not a resend
+    sent = list(range(300))
+    done = [*range(250), 50, *range(250, 300)]
+    got = align(sent, done)
+    assert got.doubled == [] and got.extra == [250] and got.lost == []
