@@ -135,6 +135,7 @@ class Line(Protocol):
     dialect: Dialect
     stats: LinkStats
     ledger: Ledger
+    payload_out: bool  # the last exchange put its parameters on the line
 
     def attempt_packet(self, request: Request) -> tuple[int, Receipt | None, bool]: ...
 
@@ -196,9 +197,9 @@ def deliver(line: Line, cmds: Sequence[Command]) -> RobotStatus:
 
 def _send(line: Line, request: Params | Run, n: int, count0: int,
           base: RobotStatus) -> RobotStatus:
-    """Deliver ``request`` (n commands; the count was ``count0`` before); while it is in
-    doubt its commands count as work a forged CANCEL could take (``Ledger.in_doubt``)."""
-    line.ledger.in_doubt = n
+    """Deliver ``request`` (n commands; the count was ``count0`` before). While a try whose
+    parameters went out is being settled, its commands count as work a forged CANCEL could
+    take (``Ledger.in_doubt``); a try that failed at the echo cannot be in the FIFO."""
     try:
         return _send_once(line, request, n, count0, base)
     finally:
@@ -225,6 +226,7 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
                 return settled
         elif reply == wire.ACK and clean:
             return _trust(ledger, stats, request, n, count0, base)
+        ledger.in_doubt = n if line.payload_out else 0
         try:
             after = line.state()
         except LinkFault:

@@ -70,6 +70,7 @@ class MasterLink:
         self.ledger = Ledger()
         self.intent = Intent()
         self._forged = ""  # A commands the robot took from noise, not yet undone
+        self.payload_out = False
         self._repairing = False
 
     # ------------------------------------------------------------------ plumbing
@@ -146,6 +147,7 @@ class MasterLink:
         what = _name(request)
         end = self._end
         end.reset()
+        self.payload_out = False  # True once this exchange's parameters are on the line
         self._flush_input(what)
         self._undo_forgeries()  # before anything new goes out: CANCEL must not pass unseen
         self.stats.exchanges += 1
@@ -162,6 +164,7 @@ class MasterLink:
         assert isinstance(ev, codec.Echoed)
         if ev.payload:
             self._write(ev.payload, what)
+            self.payload_out = True
         in_flight_s = (len(ev.payload) + end.answer_len(request)) * self._byte_s
         ev = self._read_event(self._clock() + cfg.reply_timeout_s + in_flight_s, what)
         if ev is None:
