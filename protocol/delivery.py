@@ -96,6 +96,18 @@ class Ledger:
     unknown: int = 0
     in_doubt: int = 0
 
+    cancel_in_doubt: bool = False
+
+    def suspect_cancel(self) -> bool:
+        """Line noise may have reached the robot as CANCEL: True when work is at risk for
+        sure (report it now). With only the delivery being settled at risk, its count read
+        decides: ``cancel_in_doubt`` is set and the delivery reports it if it arrived."""
+        if self.since_idle or self.unknown:
+            return True
+        if self.in_doubt:
+            self.cancel_in_doubt = True
+        return False
+
     def at_risk(self) -> int:
         """Commands that may be in the robot's FIFO now, as far as the master can tell:
         delivered since a status word said IDLE, or in a delivery whose fate is open. A
@@ -157,6 +169,14 @@ def packet_for(cmds: Sequence[Command], dialect: Dialect) -> Params | Run:
         if not dialect.forgeable or CANCEL not in exposure(packet.code):
             return packet
     return to_run(cmds)
+
+
+def forged_cancel(url: str, at_risk: int) -> LinkFault:
+    """The report of a CANCEL that line noise may have made the robot carry out with up to
+    ``at_risk`` commands in its FIFO (paper)."""
+    return LinkFault("noise", url, "line noise reached the robot as CANCEL; its queued "
+                     f"commands (up to {at_risk}) may be gone. The paper dialect cannot "
+                     "prevent this on a noisy line: use --dialect checked on both ends")
 
 
 def refusal(url: str, what: str, state: RobotStatus, manual_move: bool,
@@ -227,17 +247,17 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
         elif reply == wire.ACK and clean:
             return _trust(ledger, stats, request, n, count0, base)
         ledger.in_doubt = n if line.payload_out else 0
-        try:
-            after = line.state()
-        except LinkFault:
-            ledger.unknown = n  # it may have arrived: only the count can tell, later
-            raise
+        after = _count_after(line, n)
         delta = (after.count - count0) % 256
+        cancelled, ledger.cancel_in_doubt = ledger.cancel_in_doubt, False
         if delta == n:
             if reply != wire.ACK:
                 stats.lost_acks += 1
             stats.delivered += n
-            return ledger.delivered(count0, n, after)
+            ledger.delivered(count0, n, after)
+            if cancelled:  # it arrived, and the CANCEL came after it
+                raise forged_cancel(line.url, n)
+            return after
         if delta != 0:
             raise LinkFault("count", line.url,
                             f"{what}: accepted count moved by {delta}, expected {n} or 0")
@@ -251,6 +271,21 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
             if cans >= 2:
                 raise refusal(line.url, what, after, False, n)
     raise last.fault(line.url, what, line.config.attempts)
+
+
+def _count_after(line: Line, n: int) -> RobotStatus:
+    """The state read that settles a doubtful try of n commands. When it fails the fate is
+    unknown (``Ledger.unknown``, settled later by the count), unless a CANCEL may have been
+    forged meanwhile: that is reported at once."""
+    ledger = line.ledger
+    try:
+        return line.state()
+    except LinkFault:
+        ledger.unknown = n  # it may have arrived: only the count can tell, later
+        if ledger.cancel_in_doubt:  # and a CANCEL may have emptied it: say so now
+            ledger.cancel_in_doubt = False
+            raise forged_cancel(line.url, n) from None
+        raise
 
 
 def _one_attempt(line: Line, request: Request, what: str

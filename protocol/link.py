@@ -17,7 +17,7 @@ import contextlib
 import time
 from collections.abc import Callable, Sequence
 
-from protocol import codec, hello, wire
+from protocol import codec, delivery, hello, wire
 from protocol.delivery import Ledger, LinkStats, Transient, deliver, reconcile, refusal
 from protocol.dialect import dialect_named
 from protocol.errors import DialectMismatch, LinkFault, NotSupported
@@ -216,11 +216,8 @@ class MasterLink:
         if not self._forged or self._repairing:
             return
         codes, self._forged = self._forged, ""
-        if "C" in codes and self.ledger.at_risk():
-            raise LinkFault("noise", self.url, "line noise reached the robot as CANCEL; its "
-                            f"queued commands (up to {self.ledger.at_risk()}) may be gone. "
-                            "The paper dialect cannot prevent this on a noisy line: use "
-                            "--dialect checked on both ends")
+        if "C" in codes and self.ledger.suspect_cancel():
+            raise delivery.forged_cancel(self.url, self.ledger.at_risk())
         self._repairing = True
         try:
             status = self._status_once()

@@ -72,3 +72,19 @@ def test_the_feeder_raises_a_forged_cancel_and_settles_the_batch_before_anything
     assert feeder.unsettled and feeder.pending() == 3
     assert feeder.step() == 0  # settled: the robot accepted all three
     assert feeder.pending() == 0 and robot.accepted == 3
+
+
+def test_a_c_seen_while_settling_a_naked_run_is_no_alarm_when_the_count_shows_it_not_there(
+        ) -> None:
+    # the other side of the same rule: a RUN the robot NAKed (a payload byte hit), and a
+    # garbage 'C' in front of the echo of the GET that settles it. Only the RUN was at risk
+    # and the count shows it never arrived: whatever the 'C' was, it emptied nothing. The
+    # RUN goes again, once, and no alarm ends the session.
+    robot, line, link = busy_robot()
+    cmds = [c.Velocity(300.0), c.Spin(math.radians(5.7)), c.Velocity(400.0)]
+    to_master = line.carried("to_master")
+    line.script(Edit("to_robot", at=line.carried("to_robot") + 3, action="flip", value=2),
+                Edit("to_master", at=to_master + 2, action="insert", value=CANCEL))
+    link.deliver(cmds)
+    assert robot.accepted == 3 and list(robot.fifo) + robot.done == cmds
+    assert link.stats.naks == 1 and robot.cancelled == []
