@@ -135,9 +135,12 @@ class Outcome:
         return 3600.0 * n / max(1e-9, self.line_s)
 
 
-def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) -> Outcome:
+def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0,
+        wall_s: float = 0.0) -> Outcome:
     """Feed ``n`` realistic slow commands through a line damaged at ``percent`` %; every
-    ``every`` commands (0: never) print an interim line of what the robot has carried out."""
+    ``every`` commands (0: never) print an interim line of what the robot has carried out.
+    ``wall_s`` > 0: queue no more commands after that many seconds of wall time (the figures
+    then cover the commands queued by then, all of them carried out and compared)."""
     dialect = dialect_named(dialect_name)
     clock = VirtualClock()
     robot = CancelLog(clock, capacity=32, work_polls=1)
@@ -165,6 +168,8 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0) ->
         if every and len(robot.done) >= next_report:
             next_report += every
             print(_interim(out, robot, line.clock.t, time.perf_counter() - t0), flush=True)
+        if wall_s and time.perf_counter() - t0 > wall_s:
+            n = len(sent)
         while len(feeder.outbox) < 20 and len(sent) < n:
             cmd = realistic(rng)
             feeder.outbox.append(cmd)
@@ -342,11 +347,14 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=2, help="processes")
     parser.add_argument("--every", type=int, default=0,
                         help="print an interim line every this many commands (0: never)")
+    parser.add_argument("--wall-s", type=float, default=0.0,
+                        help="queue no more commands after this many wall seconds per case "
+                             "(0: never); the figures cover what was queued")
     args = parser.parse_args()
     cases = [(d, float(p)) for p in args.percent.split(",") for d in args.dialects.split(",")]
     print(f"{args.commands:,} slow commands per case, 9600 baud, seed {args.seed}")
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(run, d, p, args.commands, args.seed, args.every)
+        futures = [pool.submit(run, d, p, args.commands, args.seed, args.every, args.wall_s)
                    for d, p in cases]
         for future in futures:
             print(report(future.result()), flush=True)
