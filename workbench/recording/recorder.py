@@ -294,6 +294,9 @@ class SessionRecorder:
         failure: Exception | None = None
         with deferred_interrupts():
             try:
+                if self.session is not None:  # the state the session ended on: a serial
+                    for robot in self._polled:  # robot's last reads may postdate the last step
+                        robot.poll(self.session.now_s)
                 self.flush()
                 for robot in self._robots.values():
                     robot.close(self.rec)
