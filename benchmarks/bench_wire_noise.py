@@ -271,6 +271,10 @@ class Alignment:
     extra: list[int] = field(default_factory=list)
 
 
+RESYNC = 3
+"""Items that must agree in a row for the alignment to pick up again after a difference."""
+
+
 def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) -> Alignment:
     """Align ``done`` (what the robot carried out, in order) with ``sent`` (what was queued,
     in order). Items are compared by value (wire packets). At a difference it looks up to
@@ -289,8 +293,8 @@ def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) 
             i += 1
             j += 1
             continue
-        skip_sent = _ahead(sent, i, done[j], window)
-        skip_done = _ahead(done, j, sent[i], window)
+        skip_sent = _ahead(sent, i, done[j:j + RESYNC], window)
+        skip_done = _ahead(done, j, sent[i:i + RESYNC], window)
         if skip_sent is not None and (skip_done is None or skip_sent <= skip_done):
             out.lost += range(i, i + skip_sent)
             i += skip_sent
@@ -310,10 +314,14 @@ def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) 
     return out
 
 
-def _ahead(items: Sequence[Hashable], start: int, want: Hashable, window: int) -> int | None:
-    """How many items after ``start`` (1..window) ``want`` first appears, or None."""
+def _ahead(items: Sequence[Hashable], start: int, want: Sequence[Hashable], window: int
+           ) -> int | None:
+    """How many items after ``start`` (1..window) the run ``want`` first appears, or None.
+    A run of items, not one: a single VELOCITY or SPIN value recurs by chance nearby."""
     for k in range(1, min(window, len(items) - start - 1) + 1):
-        if items[start + k] == want:
+        if items[start + k] == want[0] and all(
+                start + k + m < len(items) and items[start + k + m] == w
+                for m, w in enumerate(want[1:], 1)):
             return k
     return None
 

@@ -14,9 +14,18 @@ def test_a_lost_command_is_one_lost_not_every_later_one_altered() -> None:
 
 def test_a_resent_batch_counts_as_doubled_and_an_altered_value_as_altered() -> None:
     sent = list(range(10))
-    done = [0, 1, 2, 3, 2, 3, 4, 99, 6, 7, 8, 9]  # 2 and 3 again; 5 arrived as 99
+    done = [0, 1, 2, 3, 2, 3, 4, 5, 6, 99, 8, 9]  # 2 and 3 again; 7 arrived as 99
     got = align(sent, done)
-    assert got.doubled == [4, 5] and got.altered == [(5, 7)] and got.lost == []
+    assert got.doubled == [4, 5] and got.altered == [(7, 9)] and got.lost == []
+
+
+def test_one_value_recurring_nearby_does_not_misalign_the_rest() -> None:
+    # an altered VELOCITY that happens to equal one a few commands on is one altered, not
+    # a run lost and a run from nowhere
+    sent = [10, 11, 12, 13, 14, 15, 16, 17, 18, 19]
+    done = [10, 11, 15, 13, 14, 15, 16, 17, 18, 19]
+    got = align(sent, done)
+    assert got.altered == [(2, 2)] and got.lost == [] and got.extra == []
 
 
 def test_a_value_seen_long_ago_is_not_a_double() -> None:
