@@ -166,13 +166,13 @@ class PathTracker:
         """Take one command; True when it added a path line."""
         if isinstance(command, c.Go):
             frame: Pose = (command.x_mm, command.y_mm, command.theta_rad)
-            end_x, label = command.exit_mm, "GO"
+            end_x = command.exit_mm
         elif isinstance(command, c.GoRel):
             frame = compose(self.frame, (command.x_mm, command.y_mm, command.theta_rad))
-            end_x, label = command.exit_mm, "GOREL"
+            end_x = command.exit_mm
         elif isinstance(command, c.Stop):
             frame = (command.x_mm, command.y_mm, command.theta_rad)
-            end_x, label = 0.0, "STOP"
+            end_x = 0.0
         else:
             return False
         start = self._point if self._point is not None else robot_xy_mm
@@ -180,7 +180,7 @@ class PathTracker:
         entry_x = min(entry_x, end_x)  # a robot past the end does not reverse
         sx, sy, _ = compose(frame, (entry_x, 0.0, 0.0))
         ex, ey, _ = compose(frame, (end_x, 0.0, 0.0))
-        self.lines.append(PathLine((sx, sy), (ex, ey), frame, label))
+        self.lines.append(PathLine((sx, sy), (ex, ey), frame, command.mnemonic))
         self.frame = frame
         self._point = (ex, ey)
         return True
