@@ -195,24 +195,16 @@ class SimRobot:
             self._sonar_early, self._sonar_range, echo[0], echo[1], sensor[0], sensor[1],
         )
         if pulses_left or pulses_right:  # moving: every tick
-            if self._held_row is not None:
-                inbox.append(self._held_row)
-                self._held_row = None
-            inbox.append(row)
-            self._rest_state = None
-            self._rest_row_time_s = ex.time_s
-            return
-        state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, frame, aim_x, aim_y, aim_frame,
-                 ex.cmd_left_mm_s, ex.cmd_right_mm_s, status, seq, depth,
-                 math.isfinite(self._sonar_range))
-        if state == self._rest_state:
-            if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
-                self._held_row = row
-                return
-            self._rest_row_time_s = ex.time_s
-            self._held_row = None
-            inbox.append(row)
-            return
+            state = None
+        else:
+            state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, frame, aim_x, aim_y, aim_frame,
+                     ex.cmd_left_mm_s, ex.cmd_right_mm_s, status, seq, depth,
+                     math.isfinite(self._sonar_range))
+            if state == self._rest_state:
+                if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
+                    self._held_row = row
+                    return
+                self._held_row = None  # this period's row stands for the ones held back
         if self._held_row is not None:
             inbox.append(self._held_row)
             self._held_row = None
