@@ -25,9 +25,12 @@ from protocol.port import RobotStatus
 from robot.commands import Command
 from robot.errors import FifoFull
 
-FATAL_REASONS = ("port-closed", "count", "dialect", "noise")
-"""Link faults a retry cannot cure: the feeder raises them at once (a forged CANCEL the
-session must hear of, too: what it emptied is gone)."""
+FATAL_REASONS = ("port-closed", "count", "dialect")
+"""Link faults a retry cannot cure: the feeder raises them at once."""
+REPORTED_REASONS = ("noise",)
+"""Link faults the session must hear of (a forged CANCEL: what it emptied is gone), raised
+once the batch in doubt is kept for the accepted count to settle, so that it is never sent
+twice."""
 
 
 class Feeder:
@@ -133,11 +136,11 @@ class Feeder:
                 self._retry_at = self.link.now() + self.full_retry_s
             return 0
         except LinkFault as fault:
-            if fault.reason in FATAL_REASONS and fault.reason != "noise":
+            if fault.reason in FATAL_REASONS:
                 raise
             self._unverified = k  # its fate is open: the count settles it before a resend
             self._count0 = count0
-            if fault.reason == "noise":
+            if fault.reason in REPORTED_REASONS:
                 raise
             self._failures = self._failures + 1 if self.batch == 1 else 0
             self.batch = max(1, self.batch // 2)

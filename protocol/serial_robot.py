@@ -295,14 +295,18 @@ class SerialRobot:
         """GGET (and GET every ``path_every`` polls). A poll whose exchange fails is missed
         and tried next period; ``link.patience.limit`` failures in a row end the link."""
         self.polls += 1
-        read = self.link.patience.read
-        report = read(lambda: self.link.pose("reference"))
-        if report is not None:
-            self._note_report(report, "ref")
+        self._read_pose("reference")
         if self.polls % self.path_every == 1 or self.path_every == 1:
-            report = read(lambda: self.link.pose("path"))
-            if report is not None:
-                self._note_report(report, "path")
+            self._read_pose("path")
+
+    def _read_pose(self, frame: str) -> bool:
+        """GGET (``reference``) or GET (``path``) through the link's patience, noted; False
+        when the read was missed (noise: the next period tries again)."""
+        report = self.link.patience.read(lambda: self.link.pose(frame))
+        if report is None:
+            return False
+        self._note_report(report, "ref" if frame == "reference" else "path")
+        return True
 
     def _check_idle(self) -> None:
         with self._lock:
@@ -314,15 +318,8 @@ class SerialRobot:
         # Both poses read again after the IDLE word: the last poll's GGET may have come
         # before the motion ended and only its GET after (then the estimate is stale). A
         # missed read (noise) leaves the robot not yet idle: the next period tries again.
-        read = self.link.patience.read
-        estimate = read(lambda: self.link.pose("reference"))
-        if estimate is None:
+        if not (self._read_pose("reference") and self._read_pose("path")):
             return
-        self._note_report(estimate, "ref")
-        report = read(lambda: self.link.pose("path"))
-        if report is None:
-            return
-        self._note_report(report, "path")
         true: Pose | None = None
         estimated = None
         if self._truth:
