@@ -33,19 +33,27 @@ def room_around_square() -> Layout:
                                    for it in room.items))
 
 
-def record_square(path: Path, *, profile: str = "paper", seed: int = 7):
-    """Run the square on robot 1 in the room, recorded to ``path``; returns the session."""
+def record_program(path: Path, program: Path, layout: Layout, *, profile: str, seed: int,
+                   name: str):
+    """Run ``program`` on simulated robot 1 in ``layout`` (its sonar sees it), recorded to
+    ``path`` as recording ``name``; returns the closed session."""
     session = make_session(["1=sim"], profile=profile, seed=seed)
-    session.layout = room_around_square()
-    session.handles[1].robot.obstacles = session.layout.to_obstacles()
-    recorder = SessionRecorder.open(save=path, name="square")
+    session.layout = layout
+    session.handles[1].robot.obstacles = layout.to_obstacles()
+    recorder = SessionRecorder.open(save=path, name=name)
     recorder.attach(session)
     try:
-        session.execute(load_program(SQUARE))
+        session.execute(load_program(program))
     finally:
         recorder.close()
         session.close()
     return session
+
+
+def record_square(path: Path, *, profile: str = "paper", seed: int = 7):
+    """Run the square on robot 1 in the room, recorded to ``path``; returns the session."""
+    return record_program(path, SQUARE, room_around_square(), profile=profile, seed=seed,
+                          name="square")
 
 
 @pytest.fixture(scope="module")

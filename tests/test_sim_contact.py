@@ -176,25 +176,14 @@ def test_a_trial_counts_its_collisions_per_maneuver_and_lists_them_as_failed_run
 
 
 def test_a_recording_marks_the_point_of_contact_and_logs_the_error_line(tmp_path):
-    from workbench.programs import load_program
-    from workbench.recording.recorder import SessionRecorder
+    from tests.test_recording_square import record_program
     from workbench.recording.replay import entity_table, open_recording
-    from workbench.runner import make_session
 
     pillar = Layout("post", (Circle(5, 60.0, -12.0, 3.0),))
     program = tmp_path / "p.rob"
     program.write_text("LOGON 1\nVELOCITY 1000\nSTOP 150 0 0\nEND\n")
     path = tmp_path / "hit.rrd"
-    session = make_session(["1=sim"], profile="ideal", seed=1)
-    session.layout = pillar
-    session.handles[1].robot.obstacles = pillar.to_obstacles()
-    recorder = SessionRecorder.open(save=path, name="hit")
-    recorder.attach(session)
-    try:
-        session.execute(load_program(program))
-    finally:
-        recorder.close()
-        session.close()
+    session = record_program(path, program, pillar, profile="ideal", seed=1, name="hit")
     hit = session.handles[1].robot.first_contact
     assert hit is not None and hit.name == "item 5 (circle)"
     rec = open_recording(path)
