@@ -15,20 +15,17 @@ from trials.batch import make_pool
 from trials.calibrate import (
     DATA_SEEDS,
     HELD_OUT_SEEDS,
-    MEASUREMENT_PARAMS,
-    PARAMS,
-    _values,
     calibrate,
-    cell_objective,
     evaluate,
     negligible,
-    nelder_mead,
     run_errors,
     score,
     sensitivities,
     values_of,
     with_values,
 )
+from trials.fitmodel import MEASUREMENT_PARAMS, PARAMS, _values, cell_objective
+from trials.neldermead import nelder_mead
 from trials.paper import PAPER_TABLE2, order_agrees
 from trials.plausible import BOUNDS, outside
 from trials.stats import ERRORS, rounded
@@ -146,7 +143,7 @@ def test_the_measurement_sigmas_are_fitted_in_their_own_table_above_zero():
 
 
 def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
-    from trials.calibrate import LinearModel
+    from trials.fitmodel import LinearModel
     from trials.neldermead import nelder_mead_many
 
     rng = np.random.default_rng(4)

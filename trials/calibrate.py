@@ -31,16 +31,18 @@ import numpy as np
 
 from robot.profile import ErrorModel, Measurement, RobotProfile
 from trials.batch import Job, make_pool, run_jobs
-from trials.fitmodel import MEASUREMENT_PARAMS as MEASUREMENT_PARAMS
-from trials.fitmodel import PARAMS as PARAMS
-from trials.fitmodel import SIGNED as SIGNED
-from trials.fitmodel import STEP as STEP
-from trials.fitmodel import LinearModel as LinearModel
-from trials.fitmodel import _values, log_score, search_many, search_one
-from trials.fitmodel import cell_objective as cell_objective
-from trials.fitmodel import cell_objectives as cell_objectives
+from trials.fitmodel import (
+    MEASUREMENT_PARAMS,
+    PARAMS,
+    STEP,
+    LinearModel,
+    _values,
+    cell_objective,
+    log_score,
+    search_many,
+    search_one,
+)
 from trials.maneuvers import MANEUVER_NAMES
-from trials.neldermead import nelder_mead as nelder_mead
 from trials.paper import PAPER_ORDER, cells
 from trials.plausible import BOUNDS
 from trials.stats import ERRORS, runs_frame, summarize
