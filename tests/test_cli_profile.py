@@ -43,9 +43,13 @@ def test_profile_fit_refuses_bad_seeds_in_one_line(args, message):
     assert "Traceback" not in result.output
 
 
-def test_profile_judge_splits_in_sample_from_held_out_seeds():
-    result = _run("profile", "judge", "paper", "--n", "3", "--seeds", "0,100")
+def test_profile_judge_splits_in_sample_from_held_out_seeds_and_pools_each_group():
+    result = _run("profile", "judge", "paper", "--n", "3", "--seeds", "0,1,100")
     assert result.exit_code == 0, result.output
     text = result.stdout
     assert text.index("# in-sample") < text.index("#  100 ") < text.index("# held out")
-    assert text.index("# held out") < text.index("#    0 ")
+    assert text.index("# held out") < text.index("#    0 ") < text.index("#    1 ")
+    # a group of one seed has nothing to pool; the two held-out seeds pool 6 runs a maneuver
+    pooled = [ln for ln in text.splitlines() if ln.startswith("# pooled")]
+    assert len(pooled) == 1 and pooled[0].startswith("# pooled (6 runs a maneuver): ")
+    assert text.index("#    1 ") < text.index("# pooled")

@@ -25,6 +25,7 @@ from trials.calibrate import (
     with_values,
 )
 from trials.fitmodel import MEASUREMENT_PARAMS, PARAMS, _values, cell_objective
+from trials.judge import judge
 from trials.neldermead import nelder_mead
 from trials.paper import PAPER_TABLE2, order_agrees
 from trials.plausible import BOUNDS, outside
@@ -42,8 +43,14 @@ def test_the_committed_paper_profile_scores_as_docs_trials_md_says(pool):
     assert paper.fit is not None and paper.fit.data_seeds == DATA_SEEDS
     assert cell_objective(run_errors(paper, 30, DATA_SEEDS, pool)) == pytest.approx(
         1.7287, abs=1e-3)
-    held = score(evaluate(paper, 30, 0, pool)[1])  # seed 0: the reference trial, held out
-    assert held == {"x2": 24, "x1.25": 13, "order": 5}
+    held = judge(paper, 30, HELD_OUT_SEEDS, pool)
+    assert held.per_seed[0] == {"x2": 24, "x1.25": 13, "order": 5}  # the reference trial
+    assert sorted(v["x2"] for v in held.per_seed.values())[0] >= 22
+    # The paper's order, not in the objective, in all six columns of the pooled runs
+    # (docs/trials.md: a single 30-run seed keeps the theta sigma column in order only
+    # about half the time, Table 2's own values 83 % of the time).
+    assert held.pooled_columns == dict.fromkeys(held.pooled_columns, True)
+    assert len(held.pooled_columns) == 6 and held.runs_per_maneuver == 30 * 12
 
 
 def test_the_data_seeds_and_the_held_out_seeds_are_disjoint_and_ten_or_more():

@@ -165,10 +165,13 @@ def errors_of(results: Runs, k: int, seeds: Sequence[int]) -> np.ndarray:
                       for r in results[f"{k}:{s}:{name}"]] for name in MANEUVER_NAMES])
 
 
-def summary_of(results: Runs, k: int, seed: int) -> dict[str, Any]:
-    """The summary :func:`evaluate` gives of profile ``k``'s trial of ``seed`` in
-    ``results`` (the same runs, so the same numbers)."""
-    frame = runs_frame([r for name in MANEUVER_NAMES for r in results[f"{k}:{seed}:{name}"]])
+def summary_of(results: Runs, k: int, seeds: Seeds) -> dict[str, Any]:
+    """The summary :func:`evaluate` gives of profile ``k``'s trial of a seed in ``results``
+    (the same runs, so the same numbers); of several seeds, the summary of all their runs
+    pooled (each maneuver's runs of every seed as one sample)."""
+    seeds = (seeds,) if isinstance(seeds, int) else tuple(seeds)
+    frame = runs_frame([r for name in MANEUVER_NAMES for s in seeds
+                        for r in results[f"{k}:{s}:{name}"]])
     return summarize(frame, MANEUVER_NAMES)
 
 

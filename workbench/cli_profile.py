@@ -9,7 +9,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -17,6 +17,7 @@ from workbench.cli import app, fail
 
 if TYPE_CHECKING:
     from robot.profile import RobotProfile
+    from trials.judge import Judgement
 
 profile_app = typer.Typer(
     help="Fit a simulated robot's error sources to Table 2, and judge a profile on held-out "
@@ -73,19 +74,24 @@ def _bar(enabled: bool, label: str) -> Iterator[Callable[[str], None]]:
 
 
 def _judge(profile: RobotProfile, n: int, seeds: tuple[int, ...], engine: str,
-           step: Callable[[str], None]) -> dict[int, dict[str, int]]:
+           step: Callable[[str], None]) -> Judgement:
     from trials.batch import make_pool
-    from trials.calibrate import evaluate, score
+    from trials.judge import judge
 
-    out = {}
     with make_pool() as pool:
-        for s in seeds:
-            out[s] = score(evaluate(profile, n, s, pool, engine)[1])
-            step(f"seed {s}: {out[s]['x2']} cells within x2")
-    return out
+        return judge(profile, n, seeds, pool, engine, step)
 
 
-def _table(title: str, scores: dict[int, dict[str, int]]) -> list[str]:
+def _column_label(column: str) -> str:
+    """``"theta_e_deg.std"`` as ``"theta_e sigma"``: a column of Table 2 as a user reads it."""
+    err, _, stat = column.partition(".")
+    return f"{err.rsplit('_', 1)[0]} {'sigma' if stat == 'std' else 'mean'}"
+
+
+def _table(title: str, scores: dict[int, dict[str, int]],
+           judged: Judgement | None = None) -> list[str]:
+    """The lines of a table of ``scores`` by seed, with a line for ``judged``'s pooled runs
+    when it judged more than one seed."""
     import statistics
 
     lines = [f"# {title}", "# seed  within x2  within x1.25  columns in the paper's order"]
@@ -97,6 +103,13 @@ def _table(title: str, scores: dict[int, dict[str, int]]) -> list[str]:
                      f"fewest within x2 {min(v['x2'] for v in scores.values())}; all six "
                      f"columns in order on {sum(v['order'] == 6 for v in scores.values())} "
                      f"of {len(scores)} seeds")
+    if judged is not None and len(judged.per_seed) > 1:
+        pooled = judged.pooled
+        out = [_column_label(c) for c, ok in judged.pooled_columns.items() if not ok]
+        lines.append(f"# pooled ({judged.runs_per_maneuver} runs a maneuver): "
+                     f"{pooled['x2']} within x2, {pooled['x1.25']} within x1.25, "
+                     f"{pooled['order']} of 6 columns in the paper's order"
+                     + (f" (out: {', '.join(out)})" if out else ""))
     return lines
 
 
@@ -167,7 +180,8 @@ def fit_command(
         lines.append(f"# wrote {write}")
     if judged:
         with _bar(tty, "held out") as step:
-            lines += _table("held out", _judge(fitted, n, judged, engine, step))
+            held = _judge(fitted, n, judged, engine, step)
+            lines += _table("held out", held.per_seed, held)
     typer.echo("\n".join(lines))
 
 
@@ -189,14 +203,14 @@ def judge_command(
     except ProfileError as exc:
         raise fail(str(exc)) from None
     fitted_on = set(prof.fit.data_seeds) if prof.fit is not None else set()
-    with _bar(sys.stderr.isatty(), "judge") as step:
-        scores: dict[int, Any] = _judge(prof, n, chosen, engine, step)
-    inside = {s: v for s, v in scores.items() if s in fitted_on}
-    outside = {s: v for s, v in scores.items() if s not in fitted_on}
+    groups = [("in-sample (the profile was fitted on these seeds)",
+               tuple(s for s in chosen if s in fitted_on)),
+              ("held out" if prof.fit is not None else "not fitted to data",
+               tuple(s for s in chosen if s not in fitted_on))]
     lines = []
-    if inside:
-        lines += _table("in-sample (the profile was fitted on these seeds)", inside)
-    if outside:
-        lines += _table("held out" if prof.fit is not None else "not fitted to data",
-                        outside)
+    with _bar(sys.stderr.isatty(), "judge") as step:
+        for title, group in groups:
+            if group:
+                found = _judge(prof, n, group, engine, step)
+                lines += _table(title, found.per_seed, found)
     typer.echo("\n".join(lines))
