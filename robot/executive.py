@@ -22,6 +22,7 @@ from robot.commands import Command
 from robot.errors import OutOfRange, WrongMode
 from robot.fifo import CommandFifo
 from robot.frames import TWO_PI, Pose, compose, to_frame, wrap_angle
+from robot.lookahead import next_path_frame, successor_is_path, tail_length
 from robot.motions import ActiveMotion, Brake, Segment, Spin
 from robot.profile import RobotProfile
 from robot.ramp import approach_speed, braking_distance
@@ -33,9 +34,6 @@ _INF = math.inf
 
 REST_TOLERANCE_MM = 0.5
 """A rest point counts as reached when the estimate is this close to it (half a pulse)."""
-
-LOOKAHEAD_MM = 5000.0
-"""How far along queued paths the deceleration plan looks for the next rest point."""
 
 _LOGON, _MANUAL, _IDLE, _HOLD, _ERROR, _OBSTACLE = (
     int(Status.LOGON), int(Status.MANUAL), int(Status.IDLE), int(Status.HOLD),
@@ -97,6 +95,11 @@ class Executive:
         self._manual_left_s = 0.0
         self._aim: tuple[float, float, Segment] | None = None  # temporary target, path frame
         self.time_s = 0.0
+        self.changes = 0
+        """Bumped wherever the status word, the active command, the FIFO depth or the path
+        frame may change (not in a steady tick). With the same count and the wheels still
+        at rest or not (IDLE follows them), those are unchanged: ``robot.sim`` keeps them
+        once per change."""
 
     # ------------------------------------------------------------------ commands
 
@@ -108,6 +111,7 @@ class Executive:
         command is refused; then nothing was done.
         """
         if isinstance(command, c.Logon):
+            self.changes += 1
             self.logged_on = True
             self.error_message = None  # logging on again acknowledges an ERROR
             return None
@@ -115,11 +119,14 @@ class Executive:
             raise WrongMode(f"{command.mnemonic} refused: the robot is not logged on (LOGON first)")
         if command.slow:
             self.fifo.push(command)
+            self.changes += 1
             self._plan_dirty()
             return None
         return self._fast(command)
 
     def _fast(self, command: Command) -> PoseReport | None:
+        if not isinstance(command, c.Get | c.GGet):  # a pose query changes nothing
+            self.changes += 1
         match command:
             case c.Get():
                 x, y, t = self.path_pose_now()
@@ -158,6 +165,7 @@ class Executive:
     def fail(self, message: str) -> None:
         """Enter ERROR with ``message``; motion brakes to rest and the FIFO is kept."""
         self.error_message = message
+        self.changes += 1
         if self._moving():
             self.motion = Brake()
 
@@ -166,6 +174,7 @@ class Executive:
         ``message`` and the wheels stop at once (a stepper stalled against an obstacle does
         not ramp); the motion under way is given up, the FIFO is kept, as for :meth:`fail`."""
         self.error_message = message
+        self.changes += 1
         self.motion = None
         self.speed_mm_s = 0.0
         self.cmd_left_mm_s = self.cmd_right_mm_s = 0.0
@@ -175,6 +184,7 @@ class Executive:
     def clear_error(self) -> None:
         """Leave ERROR (the master acknowledged it)."""
         self.error_message = None
+        self.changes += 1
 
     # ------------------------------------------------------------------ status
 
@@ -255,55 +265,17 @@ class Executive:
         if isinstance(self.motion, Segment):
             self.motion.tail_mm = None
 
-    def _next_path_frame(self, frame: Pose, command: Command) -> tuple[Pose, float, bool] | None:
-        """(frame, end x, is_stop) of a path command following a path in ``frame``."""
-        if isinstance(command, c.Go):
-            return (command.x_mm, command.y_mm, command.theta_rad), command.exit_mm, False
-        if isinstance(command, c.GoRel):
-            rel = (command.x_mm, command.y_mm, command.theta_rad)
-            return compose(frame, rel), command.exit_mm, False
-        if isinstance(command, c.Stop):
-            return (command.x_mm, command.y_mm, command.theta_rad), 0.0, True
-        return None
-
-    def _tail_length(self, seg: Segment) -> float:
-        """Length (mm) of the queued paths after ``seg`` up to the next rest point; 0 when the
-        robot must rest at the end of ``seg``."""
-        if seg.is_stop:
-            return 0.0
-        total = 0.0
-        frame = seg.frame
-        exit_global = compose(frame, (seg.end_x_mm, 0.0, 0.0))
-        for _, command in self.fifo:
-            if isinstance(command, c.Velocity):
-                continue
-            nxt = self._next_path_frame(frame, command)
-            if nxt is None:
-                return total
-            frame, end_x, is_stop = nxt
-            entry_x = to_frame(frame, exit_global)[0]
-            total += max(0.0, end_x - entry_x)
-            if is_stop or total > LOOKAHEAD_MM:
-                return total
-            exit_global = compose(frame, (end_x, 0.0, 0.0))
-        return total
-
-    def _successor_is_path(self) -> bool:
-        for _, command in self.fifo:
-            if not isinstance(command, c.Velocity):
-                return isinstance(command, c.Go | c.GoRel | c.Stop)
-        return False
-
     def _start_next(self) -> None:
         """Start queued commands until one is a motion (or the FIFO is empty)."""
         while self.motion is None and len(self.fifo):
             seq, command = self.fifo.pop()
+            self.changes += 1
             if isinstance(command, c.Velocity):
                 self.cruise_mm_s = command.speed_mm_s
             elif isinstance(command, c.Spin):
                 self.motion = Spin(self.theta_rad + command.theta_rad, seq)
             else:
-                nxt = self._next_path_frame(self.frame, command)
+                nxt = next_path_frame(self.frame, command)
                 assert nxt is not None
                 self._enter_segment(nxt, seq)
 
@@ -315,12 +287,13 @@ class Executive:
 
     def _switch_at_exit(self, seg: Segment, x_mm: float) -> Segment:
         """At or past the exit point of a GO with a queued next path, take the next path(s)."""
-        while (not seg.is_stop and x_mm >= seg.end_x_mm and self._successor_is_path()):
+        while (not seg.is_stop and x_mm >= seg.end_x_mm and successor_is_path(self.fifo)):
             seq, command = self.fifo.pop()
+            self.changes += 1
             while isinstance(command, c.Velocity):
                 self.cruise_mm_s = command.speed_mm_s
                 seq, command = self.fifo.pop()
-            nxt = self._next_path_frame(seg.frame, command)
+            nxt = next_path_frame(seg.frame, command)
             assert nxt is not None
             self._enter_segment(nxt, seq)
             seg = self.motion  # type: ignore[assignment]
@@ -360,8 +333,10 @@ class Executive:
             if kind is Brake:
                 if not self._moving():
                     self.motion = None
-            else:
+                    self.changes += 1
+            elif self.obstacle:
                 self.obstacle = False
+                self.changes += 1
         if self.manual and self._manual_left_s > 0.0:
             self._manual_left_s -= period
             speed = self.profile.motion.manual_speed_mm_s
@@ -416,8 +391,8 @@ class Executive:
         y = -seg.sin * dx + seg.cos * dy
         theta = (self.theta_rad - seg.theta_rad + _PI) % TWO_PI - _PI  # robot.frames.wrap_angle
         if seg.tail_mm is None:
-            seg.tail_mm = self._tail_length(seg)
-            seg.rest_ahead = seg.is_stop or not self._successor_is_path()
+            seg.tail_mm = tail_length(seg, self.fifo)
+            seg.rest_ahead = seg.is_stop or not successor_is_path(self.fifo)
         remaining = seg.end_x_mm - x
         rest_ahead = seg.rest_ahead
         distance = remaining + seg.tail_mm if not rest_ahead else remaining
@@ -426,6 +401,7 @@ class Executive:
             self.speed_mm_s = 0.0
             if not self._moving():
                 self.motion = None
+                self.changes += 1
             return 0.0, 0.0
         period = self._period_s  # robot.ramp.approach_speed
         braking = 0.0 if distance <= 0.0 else _sqrt(2.0 * self._decel * distance)
@@ -471,10 +447,12 @@ class Executive:
             needed = self._resume_mm + braking_distance(plan, self._emergency_decel)
             if range_mm > needed:
                 self.obstacle = False
+                self.changes += 1
         elif speed > 0.0 or plan > 0.0:
             reach = braking_distance(speed + self._speed_step, self._emergency_decel)
             if range_mm <= self._stop_margin_mm + reach + speed * self._period_s:
                 self.obstacle = True
+                self.changes += 1
 
     def _spin(self, spin: Spin, paused: bool) -> tuple[float, float]:
         remaining_rad = spin.target_rad - self.theta_rad
@@ -486,6 +464,7 @@ class Executive:
             self.speed_mm_s = 0.0
             if not self._moving():
                 self.motion = None
+                self.changes += 1
             return 0.0, 0.0
         plan = approach_speed(arc_mm, self.profile.motion.spin_speed_mm_s, self._decel,
                               self._period_s)  # a SPIN is rare: the function itself

@@ -142,8 +142,8 @@ class BatchExecutive:
     # ------------------------------------------------------------------ events
 
     def _plan(self, i: np.ndarray) -> None:
-        """Refresh the deceleration plan of segments ``i`` (``_tail_length``,
-        ``_successor_is_path``) for what the FIFO holds now."""
+        """Refresh the deceleration plan of segments ``i`` (``robot.lookahead``:
+        ``tail_length``, ``successor_is_path``) for what the FIFO holds now."""
         t = self.tables
         k = self.active[i]
         g = t.base[i] + k

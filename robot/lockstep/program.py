@@ -5,9 +5,10 @@ slow commands go to the FIFO as room appears (ticking while it is full); a fast 
 until the robot is idle, then acts; at the end the robot is waited for until it rests. So the
 stream falls into *phases* of slow commands separated by *barriers* (fast commands, acted on
 when the robot is idle). Everything about the path frames is known before the first tick:
-every frame, every exit point, and every deceleration plan the executive can make (its
-``_tail_length`` over the FIFO's contents), keyed by the active command and by how far the
-FIFO has been filled. The kernel looks these up instead of walking the FIFO per robot.
+every frame, every exit point, and every deceleration plan the executive can make
+(``robot.lookahead.tail_length`` over the FIFO's contents), keyed by the active command and
+by how far the FIFO has been filled. The kernel looks these up instead of walking the FIFO
+per robot.
 
 Covered: the slow commands GO, GOREL, STOP, SPIN, VELOCITY; the fast commands LOGON, GET,
 GGET (no effect on the motion), SET and GSET (a pose set at a barrier). The stream must log on
@@ -26,8 +27,8 @@ import numpy as np
 from robot import commands as c
 from robot.commands import Command
 from robot.errors import NotCovered
-from robot.executive import LOOKAHEAD_MM
 from robot.frames import Pose, compose, to_frame
+from robot.lookahead import LOOKAHEAD_MM, next_path_frame
 
 VELOCITY, PATH, SPIN = 0, 1, 2
 """Kinds of slow command in :attr:`Program.kind`."""
@@ -80,22 +81,9 @@ class Program:
         return len(self.kind)
 
 
-def _path_frame(frame: Pose, command: Command) -> tuple[Pose, float, bool] | None:
-    """(frame, end x, is_stop) of a path command following a path in ``frame``: the
-    executive's ``_next_path_frame``."""
-    if isinstance(command, c.Go):
-        return (command.x_mm, command.y_mm, command.theta_rad), command.exit_mm, False
-    if isinstance(command, c.GoRel):
-        return compose(frame, (command.x_mm, command.y_mm, command.theta_rad)), \
-            command.exit_mm, False
-    if isinstance(command, c.Stop):
-        return (command.x_mm, command.y_mm, command.theta_rad), 0.0, True
-    return None
-
-
 def _tail_lengths(slow: list[Command], k: int, frames: list[Pose], end_x: list[float],
                   is_stop: list[bool]) -> list[float]:
-    """The executive's ``_tail_length`` of path k for each FIFO fill w = k+1, k+2, ...:
+    """The ``robot.lookahead.tail_length`` of path k for each FIFO fill w = k+1, k+2, ...:
     entry i is its value with commands k+1 .. k+i queued; the list ends where the walk
     stops, so later fills give its last value."""
     if is_stop[k]:
@@ -108,7 +96,7 @@ def _tail_lengths(slow: list[Command], k: int, frames: list[Pose], end_x: list[f
         if isinstance(command, c.Velocity):
             out.append(total)
             continue
-        nxt = _path_frame(frame, command)
+        nxt = next_path_frame(frame, command)
         if nxt is None:
             break
         frame, stop_x, stop = nxt
@@ -134,7 +122,7 @@ def _split(stream: Iterable[Command]) -> tuple[list[Command], list[tuple[int, Po
             if not isinstance(command, c.Go | c.GoRel | c.Stop | c.Spin | c.Velocity):
                 raise NotCovered(f"{command.mnemonic}: not a command the kernel carries out")
             slow.append(command)
-            nxt = _path_frame(frame, command)
+            nxt = next_path_frame(frame, command)
             if nxt is not None:
                 frame = nxt[0]
             continue
@@ -170,7 +158,7 @@ def compile_program(stream: Iterable[Command]) -> Program:
     is_stop: list[bool] = []
     frame: Pose = (0.0, 0.0, 0.0)
     for k, command in enumerate(slow):
-        nxt = _path_frame(frame, command)
+        nxt = next_path_frame(frame, command)
         if nxt is not None:
             frame, stop_x, stop = nxt
             kind[k] = PATH
