@@ -103,6 +103,11 @@ class SimRobot:
         self._rest_state: tuple[object, ...] | None = None  # what an unchanged row repeats
         self._rest_row_time_s = -INF  # time of the last row kept while at rest
         self._held_row: bytes | None = None  # the last row left out at rest (packed)
+        self._held_sonar: tuple[float, ...] | None = None  # its sonar, when not noted yet
+        self._seen: int | None = None  # the state key of the last kept row (_record)
+        self._state_key: int | None = None  # the key of _state
+        self._state: tuple[int, int, int, int] = (-1, 0, 0, 0)  # frame, status, seq, depth
+        self._sonar_new = True  # the sonar's values not noted yet
 
     # ------------------------------------------------------------------ commands
 
@@ -168,49 +173,87 @@ class SimRobot:
             self.telemetry.note_contact(dated)
 
     def _record(self, true: Pose, pulses_left: float, pulses_right: float) -> None:
-        """Append this tick's telemetry row (``robot.telemetry.STORED``, packed at once), or
-        hold it back while at rest and unchanged (:data:`REST_ROW_PERIOD_S`). The row takes
-        what the executive holds: its path frame by number and the temporary target in its
-        path frame (``Executive._aim``); the telemetry computes the path pose and the
-        target in the reference frame when read, for all rows at once."""
-        ex, plant, telemetry = self.executive, self.plant, self.telemetry
-        assert telemetry is not None
-        inbox = self._inbox
-        frame = telemetry.frame_number(ex.frame)
+        """Append this tick's telemetry row (``robot.telemetry``: its per-tick values packed
+        at once, its state and sonar noted when they changed), or hold it back while at rest
+        and unchanged (:data:`REST_ROW_PERIOD_S`). The row takes what the executive holds:
+        the temporary target in its path frame (``Executive._aim``); the telemetry computes
+        the path pose and the target in the reference frame when read, for all rows at once.
+
+        Whether the state changed is known without computing it: the executive bumps
+        ``changes`` where it may have (and IDLE follows the wheels), so the key of a row is
+        that count, complemented while both wheel commands are zero; ``_sense`` clears the
+        key seen when the sonar's values changed."""
+        ex = self.executive
         aim = ex._aim
         if aim is None:
             aim_x = aim_y = NAN
-            aim_frame = -1
         else:
-            aim_x, aim_y, seg = aim
-            aim_frame = telemetry.frame_number(seg.frame)
-        status, seq, depth = ex.status_word, ex.active_seq, len(ex.fifo)
-        echo, sensor = self._echo, self._sensor
-        row = _pack(
-            ex.time_s, true[0], true[1], true[2], ex.x_mm, ex.y_mm, ex.theta_rad,
-            frame, aim_x, aim_y, aim_frame,
-            ex.cmd_left_mm_s, ex.cmd_right_mm_s,
-            plant.speed_left_mm_s, plant.speed_right_mm_s, pulses_left, pulses_right,
-            status, seq, depth,
-            self._sonar_early, self._sonar_range, echo[0], echo[1], sensor[0], sensor[1],
-        )
-        if pulses_left or pulses_right:  # moving: every tick
-            state = None
+            aim_x, aim_y, _ = aim
+        left, right = ex.cmd_left_mm_s, ex.cmd_right_mm_s
+        plant = self.plant
+        true_x, true_y, true_theta = true
+        row = _pack(ex.time_s, true_x, true_y, true_theta, ex.x_mm, ex.y_mm, ex.theta_rad,
+                    aim_x, aim_y, left, right, plant.speed_left_mm_s, plant.speed_right_mm_s,
+                    pulses_left, pulses_right)
+        if pulses_left or pulses_right:  # moving: every tick (and a wheel command not zero)
+            key = ex.changes
+            if self._rest_state is not None:
+                self._rest_state = None
+                self._flush_held()
         else:
-            state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, frame, aim_x, aim_y, aim_frame,
-                     ex.cmd_left_mm_s, ex.cmd_right_mm_s, status, seq, depth,
-                     math.isfinite(self._sonar_range))
+            key = ex.changes if left or right else ~ex.changes
+            state = (true, ex.x_mm, ex.y_mm, ex.theta_rad, aim_x, aim_y, left, right,
+                     self._state_of(key), math.isfinite(self._sonar_range))
             if state == self._rest_state:
                 if ex.time_s - self._rest_row_time_s < self.rest_row_period_s - 1e-9:
                     self._held_row = row
+                    self._held_sonar = self._sonar_values() if self._sonar_new else None
                     return
                 self._held_row = None  # this period's row stands for the ones held back
-        if self._held_row is not None:
-            inbox.append(self._held_row)
-            self._held_row = None
-        inbox.append(row)
-        self._rest_state = state
-        self._rest_row_time_s = ex.time_s
+            else:
+                self._flush_held()
+            self._rest_state = state
+            self._rest_row_time_s = ex.time_s
+        if key != self._seen:
+            self._note(key)
+        self._inbox.append(row)
+
+    def _state_of(self, key: int) -> tuple[int, int, int, int]:
+        """The path frame's number, status word, active command and FIFO depth, computed
+        again only when the state key changed."""
+        if key != self._state_key:
+            ex, telemetry = self.executive, self.telemetry
+            assert telemetry is not None
+            self._state = (telemetry.frame_number(ex.frame), ex.status_word, ex.active_seq,
+                           len(ex.fifo))
+            self._state_key = key
+        return self._state
+
+    def _note(self, key: int) -> None:
+        """Note in the telemetry the state and the sonar of the row about to be appended
+        (each kept once per change)."""
+        telemetry = self.telemetry
+        assert telemetry is not None
+        frame, status, seq, depth = self._state_of(key)
+        telemetry.note_state(frame, frame, status, seq, depth)
+        if self._sonar_new:
+            telemetry.note_sonar(*self._sonar_values())
+            self._sonar_new = False
+        self._seen = key
+
+    def _flush_held(self) -> None:
+        """Append the row held back at rest, if any (its state is the last row's)."""
+        if self._held_row is None:
+            return
+        if self._held_sonar is not None:
+            assert self.telemetry is not None
+            self.telemetry.note_sonar(*self._held_sonar)
+        self._inbox.append(self._held_row)
+        self._held_row = None
+
+    def _sonar_values(self) -> tuple[float, ...]:
+        """The sonar's values as ``robot.telemetry.SONAR`` orders them."""
+        return (self._sonar_early, self._sonar_range, *self._echo, *self._sensor)
 
     def _sense(self) -> None:
         """The two 5 ms readings of the last period, halfway through it and at its end, of
@@ -220,6 +263,7 @@ class SimRobot:
         ``cast_cones`` call for all its readings of the period."""
         obstacles = self._obstacles
         assert obstacles is not None  # tick senses only with obstacles
+        before = self._sonar_values()
         s = self.profile.sonar
         a, b = self._last_true, self.plant.pose
         sensors = []  # (x, y, heading, half angle): every heeded sonar halfway, then at the end
@@ -255,6 +299,9 @@ class SimRobot:
             self._sensor = (sensors[j][0], sensors[j][1])
         else:
             self._echo = self._sensor = (NAN, NAN)
+        if self._sonar_values() != before:  # the telemetry notes the new values
+            self._sonar_new = True
+            self._seen = None
 
     def run(self, duration_s: float) -> None:
         """Advance by ``duration_s`` of simulated time (whole periods)."""

@@ -1,20 +1,28 @@
 """Per-tick telemetry in columns: numpy arrays, not a Python object per tick. (Which ticks
 are kept is the robot's choice: ``robot.sim`` keeps one a second while a robot rests.)
 
-A tick's row is kept as it is cheapest to take from the robot (:data:`STORED`): the values
-the robot holds, with its path frame as a number into the frames noted so far
-(:meth:`Telemetry.frame_number`), and the temporary target in that frame. Each row is packed
-at once into the bytes of float64 values (``struct``, about 0.15 us) and staged in a list
-(:attr:`Telemetry.inbox`: a bare ``list.append``); when read, the staged rows are sealed into
-float64 blocks of ``BLOCK_ROWS`` rows. Reading
-(:meth:`Telemetry.table`, :meth:`Telemetry.columns`) gives the columns of :data:`COLUMNS`,
-the path-frame pose and the target computed for all rows at once from the frames, with the
-same floating-point operations in the same order as ``Executive.path_pose`` and
-``Executive.target`` (bit for bit; tests/test_robot_telemetry.py).
+A row (:data:`STORED`) is kept as it is cheapest to take from the robot, in three parts:
+
+- what changes every tick (:data:`PER_TICK`: time, poses, the temporary target in its path
+  frame, wheels, pulses), packed at once into the bytes of float64 values (``struct``, about
+  0.2 us) and staged in a list (:attr:`Telemetry.inbox`: a bare ``list.append``); when
+  read, the staged rows are sealed into float64 blocks of ``BLOCK_ROWS`` rows;
+- the robot's state (:data:`STATE`: its path frame by number, :meth:`Telemetry.frame_number`,
+  status word, active command, FIFO depth) and its sonar (:data:`SONAR`), which change a few
+  times a run (the sonar only while it sees something): each kept once per change
+  (:meth:`Telemetry.note_state`, :meth:`Telemetry.note_sonar`, for the rows from the next
+  one on).
+
+Reading (:meth:`Telemetry.table`, :meth:`Telemetry.columns`) gives the columns of
+:data:`COLUMNS`, every row with the state and sonar noted last before it, the path-frame pose
+and the target computed for all rows at once from the frames, with the same floating-point
+operations in the same order as ``Executive.path_pose`` and ``Executive.target`` (bit for
+bit; tests/test_robot_telemetry.py).
 """
 
 from __future__ import annotations
 
+import bisect
 import math
 import struct
 from collections import deque
@@ -57,10 +65,11 @@ STORED: tuple[str, ...] = (
     "frame", "aim_x_mm", "aim_y_mm", "aim_frame",
     *COLUMNS[INDEX["cmd_left_mm_s"]:],  # wheels, pulses, status, sonar
 )
-"""A row as :meth:`Telemetry.append` takes it: the columns of :data:`COLUMNS` but for the
-path pose and the target, and instead ``frame``, the number of the path frame
-(:meth:`Telemetry.frame_number`), ``aim_x/y_mm``, the temporary target in the frame numbered
-``aim_frame`` (NaN, and -1, when there is none)."""
+"""A row as :meth:`Telemetry.append` takes it and :meth:`Telemetry.stored` gives it: the
+columns of :data:`COLUMNS` but for the path pose and the target, and instead ``frame``, the
+number of the path frame (:meth:`Telemetry.frame_number`), ``aim_x/y_mm``, the temporary
+target in the frame numbered ``aim_frame`` (NaN, and -1, when there is none: a row without
+a target reads back with ``aim_frame`` -1)."""
 
 STORED_INDEX = {name: i for i, name in enumerate(STORED)}
 STORED_WIDTH = len(STORED)
@@ -68,12 +77,65 @@ _DERIVED = ("path_x_mm", "path_y_mm", "path_theta_rad", "target_x_mm", "target_y
 """The columns computed when read, not stored."""
 assert set(COLUMNS) - set(STORED) == set(_DERIVED)
 
+STATE: tuple[str, ...] = ("frame", "aim_frame", "status", "active_seq", "fifo_depth")
+"""The stored columns kept once per change by :meth:`Telemetry.note_state`."""
+SONAR: tuple[str, ...] = COLUMNS[INDEX["sonar_early_mm"]:]
+"""The stored columns kept once per change by :meth:`Telemetry.note_sonar`."""
+PER_TICK: tuple[str, ...] = tuple(name for name in STORED if name not in STATE + SONAR)
+"""The stored columns of every row, in the order of a packed row (:data:`ROW`)."""
+
 BLOCK_ROWS = 4096
-ROW = struct.Struct(f"={STORED_WIDTH}d")
-"""One stored row as bytes: native float64 values, the memory layout of a numpy row."""
-BLOCK_BYTES = BLOCK_ROWS * ROW.size
+ROW = struct.Struct(f"={len(PER_TICK)}d")
+"""One row's :data:`PER_TICK` values as bytes: native float64 values, the memory layout of
+a numpy row."""
 CONTACTS_KEPT = 1000
 """Contacts a telemetry keeps (the newest; :attr:`Telemetry.contact_count` counts them all)."""
+
+_AT = {part: np.array([STORED_INDEX[name] for name in part])
+       for part in (PER_TICK, STATE, SONAR)}  # where each part's columns stand in STORED
+_AT_LIST = {part: at.tolist() for part, at in _AT.items()}
+
+
+class _ChangeLog:
+    """Values that change now and then, kept once per change: entry ``i`` holds for rows
+    ``rows[i]`` up to the next entry's."""
+
+    def __init__(self, width: int) -> None:
+        self.width = width  # (a Struct would not deep-copy: the format is packed per call)
+        self._format = f"={width}d"
+        self.rows: list[int] = []
+        self.values: list[bytes] = []  # packed, so that equal means the same bits
+
+    def note(self, row: int, values: tuple[float, ...]) -> None:
+        """``values`` hold from row ``row`` on (a no-op when they hold already)."""
+        packed = struct.pack(self._format, *values)
+        if self.values and packed == self.values[-1]:
+            return
+        if self.rows and self.rows[-1] == row:  # noted again before the row came
+            del self.rows[-1], self.values[-1]
+            if self.values and packed == self.values[-1]:
+                return
+        self.rows.append(row)
+        self.values.append(packed)
+
+    def at(self, first: int, n: int) -> np.ndarray:
+        """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64."""
+        if not self.values:  # nothing noted (rows appended to the inbox alone)
+            return np.full((n, self.width), np.nan)
+        values = np.frombuffer(b"".join(self.values), dtype=np.float64).reshape(-1, self.width)
+        which = np.searchsorted(self.rows, np.arange(first, first + n), side="right") - 1
+        return values[np.maximum(which, 0)]
+
+    def release(self, before: int) -> None:
+        """Let go of the entries that hold only for rows before row ``before``."""
+        keep = bisect.bisect_right(self.rows, before) - 1
+        if keep > 0:
+            del self.rows[:keep], self.values[:keep]
+
+    def copy(self) -> _ChangeLog:
+        other = _ChangeLog(self.width)
+        other.rows, other.values = list(self.rows), list(self.values)
+        return other
 
 
 class Telemetry:
@@ -90,6 +152,8 @@ class Telemetry:
         self._sealed: list[np.ndarray] = []
         self._staged: list[bytes] = []  # packed rows after the sealed ones
         self._released = 0  # rows at the start whose blocks were let go (release)
+        self._state = _ChangeLog(len(STATE))
+        self._sonar = _ChangeLog(len(SONAR))
         self._frames: list[tuple[float, float, float, float, float]] = []
         self._last_frame: Pose | None = None  # the frame numbered last, and its number
         self._last_number = -1
@@ -123,16 +187,34 @@ class Telemetry:
             return []
         return list(self.contacts)[-min(new, len(self.contacts)):]
 
+    def _rows(self) -> int:
+        return self._released + BLOCK_ROWS * len(self._sealed) + len(self._staged)
+
+    def note_state(self, frame: int, aim_frame: int, status: int, active_seq: int,
+                   fifo_depth: int) -> None:
+        """The :data:`STATE` values of the next row appended and of the rows after it, until
+        noted again (a row without a target reads back ``aim_frame`` -1 whatever is noted)."""
+        self._state.note(self._rows(), (frame, aim_frame, status, active_seq, fifo_depth))
+
+    def note_sonar(self, *values: float) -> None:
+        """The :data:`SONAR` values (in that order) of the next row appended and of the rows
+        after it, until noted again."""
+        self._sonar.note(self._rows(), values)
+
     def append(self, row: tuple[float, ...]) -> None:
         """Add one row: ``STORED_WIDTH`` numbers in the order of :data:`STORED` (floats, or
         ints, stored as their float64 values)."""
-        self._staged.append(_pack(*row))
+        item = row.__getitem__
+        self._state.note(self._rows(), tuple(map(item, _AT_LIST[STATE])))
+        self._sonar.note(self._rows(), tuple(map(item, _AT_LIST[SONAR])))
+        self._staged.append(_pack(*map(item, _AT_LIST[PER_TICK])))
 
     @property
     def inbox(self) -> list[bytes]:
-        """The list a robot's tick appends its rows to, packed with :data:`ROW` (a bare
-        ``list.append``, about 40 ns; the rows are sealed into blocks when read). The same
-        list for the telemetry's life, also in a deep copy of its holder."""
+        """The list a robot's tick appends its rows' :data:`PER_TICK` values to, packed with
+        :data:`ROW` (a bare ``list.append``, about 40 ns; the rows are sealed into blocks when
+        read), after noting what changed. The same list for the telemetry's life, also in a
+        deep copy of its holder."""
         return self._staged
 
     def _seal(self) -> None:
@@ -143,19 +225,26 @@ class Telemetry:
 
     def __len__(self) -> int:
         self._seal()
-        return self._released + BLOCK_ROWS * len(self._sealed) + len(self._staged)
+        return self._rows()
 
     def stored(self, start: int = 0) -> np.ndarray:
         """Rows from ``start`` on as stored, (n, STORED_WIDTH) float64 (a new array)."""
         self._seal()
-        start = max(self._released, start) - self._released
+        first = max(self._released, start)
+        start = first - self._released
         first_block = min(start // BLOCK_ROWS, len(self._sealed))
         parts = self._sealed[first_block:]
         if self._staged:
             parts.append(_unpack(self._staged))
-        if not parts:
-            return np.empty((0, STORED_WIDTH))
-        return np.concatenate(parts)[start - first_block * BLOCK_ROWS:]
+        per_tick = (np.concatenate(parts)[start - first_block * BLOCK_ROWS:] if parts
+                    else np.empty((0, len(PER_TICK))))
+        n = len(per_tick)
+        out = np.empty((n, STORED_WIDTH))
+        out[:, _AT[PER_TICK]] = per_tick
+        out[:, _AT[STATE]] = self._state.at(first, n)
+        out[:, _AT[SONAR]] = self._sonar.at(first, n)
+        out[np.isnan(out[:, STORED_INDEX["aim_x_mm"]]), STORED_INDEX["aim_frame"]] = -1.0
+        return out
 
     def table(self, start: int = 0) -> np.ndarray:
         """Rows from ``start`` on, as an (n, WIDTH) float64 array of :data:`COLUMNS` (a new
@@ -199,6 +288,8 @@ class Telemetry:
         while self._sealed and self._released + BLOCK_ROWS <= before:
             del self._sealed[0]
             self._released += BLOCK_ROWS
+        self._state.release(self._released)
+        self._sonar.release(self._released)
 
     @property
     def first_row(self) -> int:
@@ -220,6 +311,7 @@ class Telemetry:
         other._sealed = list(self._sealed)  # sealed blocks are never written again
         other._staged = list(self._staged)
         other._released = self._released
+        other._state, other._sonar = self._state.copy(), self._sonar.copy()
         other._frames = list(self._frames)
         other._last_frame, other._last_number = self._last_frame, self._last_number
         other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
@@ -231,5 +323,5 @@ _pack = ROW.pack
 
 
 def _unpack(packed: list[bytes]) -> np.ndarray:
-    """Packed rows as a new (n, STORED_WIDTH) float64 array (read-only)."""
-    return np.frombuffer(b"".join(packed), dtype=np.float64).reshape(-1, STORED_WIDTH)
+    """Packed rows as a new (n, len(PER_TICK)) float64 array (read-only)."""
+    return np.frombuffer(b"".join(packed), dtype=np.float64).reshape(-1, len(PER_TICK))

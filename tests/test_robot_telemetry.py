@@ -3,6 +3,8 @@ and the target it computes when read are the executive's, bit for bit."""
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -149,6 +151,9 @@ def test_a_robot_at_rest_keeps_one_row_a_second_and_the_rest_comes_back_by_holdi
         if name in ("time_s", "sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm"):
             continue
         assert np.array_equal(thin[name][at], every[name], equal_nan=True), name
+    kept = np.searchsorted(every["time_s"], thin["time_s"])  # the sonar of a kept row:
+    for name in ("sonar_early_mm", "sonar_range_mm", "echo_x_mm", "echo_y_mm"):  # its tick's
+        assert np.array_equal(thin[name], every[name][kept], equal_nan=True), name
     gaps = np.diff(thin["time_s"])
     assert gaps.max() == pytest.approx(1.0) and gaps.min() == pytest.approx(0.01)
 
@@ -164,3 +169,90 @@ def test_released_blocks_are_let_go_and_the_rows_after_them_read_back_as_before(
     assert np.array_equal(t.stored(2 * BLOCK_ROWS), rows[2 * BLOCK_ROWS:])
     t.append(tuple(rows[0]))
     assert len(t) == len(rows) + 1 and np.array_equal(t.stored(len(rows)), rows[:1])
+
+
+def _random_session(seed: int):
+    """A robot stopped by a wall its sonar sees, let go, stopped again and cancelled; then
+    driven by a seeded random mix of every kind of command (paths, SPIN, VELOCITY, HOLD,
+    CANCEL, manual moves, AUTO while the wheels still turn, LOGOFF, an ERROR, a bump and
+    their acknowledgement), each followed by a few ticks or many. Every tick's state and
+    sonar as the robot holds them, taken after the tick."""
+    from robot import commands as c
+    from robot.errors import CommandRefused
+    from robot.profile import load_profile
+    from robot.sim import SimRobot
+    from robot.sonar import Obstacles
+
+    rng = np.random.default_rng(seed)
+    wall = Obstacles(segments=[[1500.0, -800.0, 1500.0, 800.0]])
+    robot = SimRobot(load_profile("paper"), np.random.default_rng(seed), obstacles=wall,
+                     rest_row_period_s=0.0)
+    ex = robot.executive
+
+    def put(obstacles):
+        return lambda: setattr(robot, "obstacles", obstacles)
+
+    xy = lambda: rng.uniform(-1200.0, 1200.0, 2)  # noqa: E731
+    offers = [
+        lambda: c.Go(*xy(), rng.uniform(-3, 3), rng.uniform(-300, 100)),
+        lambda: c.GoRel(*xy(), rng.uniform(-3, 3), rng.uniform(-300, 100)),
+        lambda: c.Stop(*xy(), rng.uniform(-3, 3)),
+        lambda: c.Spin(rng.uniform(-3, 3)),
+        lambda: c.Velocity(rng.uniform(100, 600)),
+        c.Hold, c.Start, c.Cancel, c.Manual, c.Auto, c.Logoff, c.Logon, c.Get,
+        lambda: c.ManualMove(int(rng.integers(1, 9))),
+        lambda: c.SetPose(*xy(), 0.5),
+    ]
+    acts = [lambda: ex.fail("a test fault"), lambda: ex.bumped("a test bump"), ex.clear_error]
+    def send(*commands):
+        return lambda: [robot.submit(command) for command in commands]
+
+    empty = Obstacles.empty()
+    script = [  # (what to do, ticks after it, until when at most that)
+        (send(c.Velocity(400.0), c.Stop(2000.0, 0.0, 0.0)), 600, lambda: ex.obstacle),
+        (send(c.Cancel()), 100, None),  # braked to rest: idle, OBSTACLE clears
+        (send(c.Stop(2000.0, 0.0, 0.0)), 30, None),  # OBSTACLE before the wheels turn
+        (send(c.Hold()), 10, None), (put(empty), 10, None), (put(wall), 10, None),  # held
+        (send(c.Cancel()), 10, None), (put(empty), 0, None),
+        (send(c.Stop(2600.0, 0.0, 0.0)), 100, None), (send(c.Cancel()), 150, None),
+        (send(c.Go(2000.0, 0.0, 0.0, 300.0), c.Go(2300.0, 0.0, 0.0, 300.0),  # two exits
+              c.Stop(2900.0, 0.0, 0.0)), 1500, lambda: ex.is_idle)]
+    for _ in range(60):
+        pick = int(rng.integers(len(offers) + len(acts)))
+        act = acts[pick - len(offers)] if pick >= len(offers) else (
+            lambda offer=offers[pick]: robot.submit(offer()))
+        script.append((act, int(rng.choice([2, 20, 300], p=[0.4, 0.4, 0.2])), None))
+    seen = []
+    frames: list = [0, ex.frame]  # how many times the path frame changed, the frame
+    robot.submit(c.Logon())
+    for act, ticks, until in script:
+        with contextlib.suppress(CommandRefused):  # refused: the robot says so, as it would
+            act()
+        for _ in range(ticks):
+            if until is not None and until():
+                break
+            robot.tick()
+            frames[0] += frames[-1] is not ex.frame
+            frames[-1] = ex.frame
+            seen.append((ex.status_word, ex.active_seq, len(ex.fifo), *ex.path_pose,
+                         *robot.sonar, *robot._sensor, robot._sonar_early, frames[0]))
+    return robot, np.array(seen)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_state_and_sonar_kept_once_per_change_read_back_as_every_tick(seed):
+    """Status word, active command, FIFO depth, path frame and sonar are noted only when
+    they change, yet every tick's row reads back the values the robot held that tick."""
+    robot, want = _random_session(seed)
+    cols = robot.telemetry.columns()
+    names = ("status", "active_seq", "fifo_depth", "path_x_mm", "path_y_mm",
+             "path_theta_rad", "sonar_range_mm", "echo_x_mm", "echo_y_mm", "sonar_x_mm",
+             "sonar_y_mm", "sonar_early_mm")
+    assert len(cols["time_s"]) == len(want)
+    for i, name in enumerate(names):
+        assert np.array_equal(cols[name], want[:, i], equal_nan=True), name
+    status = want[:, 0].astype(int)
+    flags = np.bitwise_or.reduce(status & 0x3F)
+    assert flags == 0x3F and len(np.unique(status)) > 10  # the mix did mix
+    changed = np.any(np.diff(want[:, [0, 1, 2, -1]], axis=0), axis=1)  # state or frame
+    assert len(robot.telemetry._state.rows) == 1 + np.count_nonzero(changed)  # once each
