@@ -91,9 +91,8 @@ a numpy row."""
 CONTACTS_KEPT = 1000
 """Contacts a telemetry keeps (the newest; :attr:`Telemetry.contact_count` counts them all)."""
 
-_AT = {part: np.array([STORED_INDEX[name] for name in part])
-       for part in (PER_TICK, STATE, SONAR)}  # where each part's columns stand in STORED
-_AT_LIST = {part: at.tolist() for part, at in _AT.items()}
+_AT = {part: [STORED_INDEX[name] for name in part] for part in (PER_TICK, STATE, SONAR)}
+"""Where each part's columns stand in a row of :data:`STORED`."""
 
 
 class _ChangeLog:
@@ -119,12 +118,16 @@ class _ChangeLog:
         self.values.append(packed)
 
     def at(self, first: int, n: int) -> np.ndarray:
-        """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64."""
-        if not self.values:  # nothing noted (rows appended to the inbox alone)
+        """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64 (new)."""
+        rows = self.rows
+        if not rows:  # nothing noted (rows appended to the inbox alone)
             return np.full((n, self.width), np.nan)
-        values = np.frombuffer(b"".join(self.values), dtype=np.float64).reshape(-1, self.width)
-        which = np.searchsorted(self.rows, np.arange(first, first + n), side="right") - 1
-        return values[np.maximum(which, 0)]
+        k0 = max(bisect.bisect_right(rows, first) - 1, 0)
+        k1 = max(bisect.bisect_left(rows, first + n), k0 + 1)  # the entries of the rows
+        values = np.frombuffer(b"".join(self.values[k0:k1]), dtype=np.float64)
+        starts = [max(row - first, 0) for row in rows[k0 + 1:k1]]
+        counts = np.diff([0, *starts, n])
+        return np.repeat(values.reshape(-1, self.width), counts, axis=0)
 
     def release(self, before: int) -> None:
         """Let go of the entries that hold only for rows before row ``before``."""
@@ -205,9 +208,9 @@ class Telemetry:
         """Add one row: ``STORED_WIDTH`` numbers in the order of :data:`STORED` (floats, or
         ints, stored as their float64 values)."""
         item = row.__getitem__
-        self._state.note(self._rows(), tuple(map(item, _AT_LIST[STATE])))
-        self._sonar.note(self._rows(), tuple(map(item, _AT_LIST[SONAR])))
-        self._staged.append(_pack(*map(item, _AT_LIST[PER_TICK])))
+        self._state.note(self._rows(), tuple(map(item, _AT[STATE])))
+        self._sonar.note(self._rows(), tuple(map(item, _AT[SONAR])))
+        self._staged.append(_pack(*map(item, _AT[PER_TICK])))
 
     @property
     def inbox(self) -> list[bytes]:
@@ -227,8 +230,9 @@ class Telemetry:
         self._seal()
         return self._rows()
 
-    def stored(self, start: int = 0) -> np.ndarray:
-        """Rows from ``start`` on as stored, (n, STORED_WIDTH) float64 (a new array)."""
+    def _parts(self, start: int) -> dict[str, np.ndarray]:
+        """The stored columns of the rows from ``start`` on, by name: views into three new
+        arrays, of the :data:`PER_TICK`, :data:`STATE` and :data:`SONAR` columns."""
         self._seal()
         first = max(self._released, start)
         start = first - self._released
@@ -239,10 +243,18 @@ class Telemetry:
         per_tick = (np.concatenate(parts)[start - first_block * BLOCK_ROWS:] if parts
                     else np.empty((0, len(PER_TICK))))
         n = len(per_tick)
-        out = np.empty((n, STORED_WIDTH))
-        out[:, _AT[PER_TICK]] = per_tick
-        out[:, _AT[STATE]] = self._state.at(first, n)
-        out[:, _AT[SONAR]] = self._sonar.at(first, n)
+        cols: dict[str, np.ndarray] = {}
+        for names, values in ((PER_TICK, per_tick), (STATE, self._state.at(first, n)),
+                              (SONAR, self._sonar.at(first, n))):
+            cols.update((name, values[:, j]) for j, name in enumerate(names))
+        return cols
+
+    def stored(self, start: int = 0) -> np.ndarray:
+        """Rows from ``start`` on as stored, (n, STORED_WIDTH) float64 (a new array)."""
+        cols = self._parts(start)
+        out = np.empty((len(cols["time_s"]), STORED_WIDTH))
+        for j, name in enumerate(STORED):
+            out[:, j] = cols[name]
         out[np.isnan(out[:, STORED_INDEX["aim_x_mm"]]), STORED_INDEX["aim_frame"]] = -1.0
         return out
 
@@ -257,23 +269,22 @@ class Telemetry:
             out[i] = cols[name]
         return out.T
 
-    def _derived(self, raw: np.ndarray) -> dict[str, np.ndarray]:
-        """The path pose and the target of stored rows, from the frames
+    def _derived(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The path pose and the target of stored rows (columns by name), from the frames
         (``Executive.path_pose`` and ``Executive.target``, on arrays)."""
-        if not len(raw):
+        if not len(raw["time_s"]):
             return {name: np.empty(0) for name in _DERIVED}
         frames = np.array(self._frames).reshape(-1, 5).T  # x, y, theta, cos, sin
-        s = STORED_INDEX
-        i = raw[:, s["frame"]].astype(np.intp)
+        i = raw["frame"].astype(np.intp)
         fx, fy, ft, fc, fs = (np.take(v, i) for v in frames)
-        dx, dy = raw[:, s["est_x_mm"]] - fx, raw[:, s["est_y_mm"]] - fy
-        i = np.maximum(raw[:, s["aim_frame"]].astype(np.intp), 0)
+        dx, dy = raw["est_x_mm"] - fx, raw["est_y_mm"] - fy
+        i = np.maximum(raw["aim_frame"].astype(np.intp), 0)
         ax, ay, _, ac, as_ = (np.take(v, i) for v in frames)
-        xd, yd = raw[:, s["aim_x_mm"]], raw[:, s["aim_y_mm"]]  # NaN without a target
+        xd, yd = raw["aim_x_mm"], raw["aim_y_mm"]  # NaN without a target
         return {
             "path_x_mm": fc * dx + fs * dy,
             "path_y_mm": -fs * dx + fc * dy,
-            "path_theta_rad": np.remainder(raw[:, s["est_theta_rad"]] - ft + math.pi, TWO_PI)
+            "path_theta_rad": np.remainder(raw["est_theta_rad"] - ft + math.pi, TWO_PI)
             - math.pi,
             "target_x_mm": ax + ac * xd - as_ * yd,
             "target_y_mm": ay + as_ * xd + ac * yd,
@@ -298,11 +309,10 @@ class Telemetry:
 
     def columns(self, start: int = 0) -> dict[str, np.ndarray]:
         """Rows from ``start`` on, as a dict of 1-D arrays by column name (the stored columns
-        as views into one new array of the rows: no copy each; the path pose and the target
+        as views into new arrays of the rows: no copy each; the path pose and the target
         computed)."""
-        raw = self.stored(start)
-        cols = {name: raw[:, STORED_INDEX[name]] for name in COLUMNS if name in STORED_INDEX}
-        cols.update(self._derived(raw))
+        cols = self._parts(start)
+        cols.update(self._derived(cols))
         return {name: cols[name] for name in COLUMNS}
 
     def copy(self) -> Telemetry:
