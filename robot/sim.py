@@ -105,6 +105,7 @@ class SimRobot:
         self._held_row: bytes | None = None  # the last row left out at rest (packed)
         self._held_sonar: tuple[float, ...] | None = None  # its sonar, when not noted yet
         self._seen: int | None = None  # the state key of the last kept row (_record)
+        self._moving_seen: int | None = None  # the same while moving, else None
         self._state_key: int | None = None  # the key of _state
         self._state: tuple[int, int, int, int] = (-1, 0, 0, 0)  # frame, status, seq, depth
         self._sonar_new = True  # the sonar's values not noted yet
@@ -142,7 +143,11 @@ class SimRobot:
         return self.executive.time_s
 
     def tick(self) -> None:
-        """One control period: sonar, executive, plant, telemetry."""
+        """One control period: sonar, executive, plant, telemetry.
+
+        The telemetry row (``robot.telemetry.PER_TICK``: what the executive and the plant
+        hold, the temporary target in its path frame) is packed here at once; a moving
+        robot whose state key is the last kept row's (:meth:`_record`) only appends it."""
         ex = self.executive
         plant = self.plant
         if self._obstacles is not None:
@@ -158,7 +163,19 @@ class SimRobot:
         if touched is None and plant.contact is not None:  # a new touch: the bumper closes
             self._note_contact(plant.contact)
         if self.telemetry is not None:
-            self._record(true, pulses_left, pulses_right)
+            aim = ex._aim
+            if aim is None:
+                aim_x = aim_y = NAN
+            else:
+                aim_x, aim_y, _ = aim
+            true_x, true_y, true_theta = true
+            row = _pack(ex.time_s, true_x, true_y, true_theta, ex.x_mm, ex.y_mm, ex.theta_rad,
+                        aim_x, aim_y, ex.cmd_left_mm_s, ex.cmd_right_mm_s, plant.speed_left_mm_s,
+                        plant.speed_right_mm_s, pulses_left, pulses_right)
+            if (pulses_left or pulses_right) and ex.changes == self._moving_seen:
+                self._inbox.append(row)  # moving, and nothing to note
+            else:
+                self._record(row, true, pulses_left, pulses_right, aim_x, aim_y)
 
     def _note_contact(self, contact: Contact) -> None:
         period = self.profile.timing.control_period_s
@@ -172,29 +189,21 @@ class SimRobot:
         if self.telemetry is not None:
             self.telemetry.note_contact(dated)
 
-    def _record(self, true: Pose, pulses_left: float, pulses_right: float) -> None:
-        """Append this tick's telemetry row (``robot.telemetry``: its per-tick values packed
-        at once, its state and sonar noted when they changed), or hold it back while at rest
-        and unchanged (:data:`REST_ROW_PERIOD_S`). The row takes what the executive holds:
-        the temporary target in its path frame (``Executive._aim``); the telemetry computes
-        the path pose and the target in the reference frame when read, for all rows at once.
+    def _record(self, row: bytes, true: Pose, pulses_left: float, pulses_right: float,
+                aim_x: float, aim_y: float) -> None:
+        """Keep this tick's packed telemetry row, noting the state and the sonar first when
+        they changed, or hold it back while at rest and unchanged (:data:`REST_ROW_PERIOD_S`).
+        The telemetry computes the path pose and the target in the reference frame when
+        read, for all rows at once.
 
         Whether the state changed is known without computing it: the executive bumps
         ``changes`` where it may have (and IDLE follows the wheels), so the key of a row is
         that count, complemented while both wheel commands are zero; ``_sense`` clears the
-        key seen when the sonar's values changed."""
+        keys seen when the sonar's values changed. ``_moving_seen`` is the key of the last
+        kept row when it was moving with all noted: the next moving row with that key is
+        only appended (:meth:`tick`)."""
         ex = self.executive
-        aim = ex._aim
-        if aim is None:
-            aim_x = aim_y = NAN
-        else:
-            aim_x, aim_y, _ = aim
         left, right = ex.cmd_left_mm_s, ex.cmd_right_mm_s
-        plant = self.plant
-        true_x, true_y, true_theta = true
-        row = _pack(ex.time_s, true_x, true_y, true_theta, ex.x_mm, ex.y_mm, ex.theta_rad,
-                    aim_x, aim_y, left, right, plant.speed_left_mm_s, plant.speed_right_mm_s,
-                    pulses_left, pulses_right)
         if pulses_left or pulses_right:  # moving: every tick (and a wheel command not zero)
             key = ex.changes
             if self._rest_state is not None:
@@ -217,6 +226,7 @@ class SimRobot:
         if key != self._seen:
             self._note(key)
         self._inbox.append(row)
+        self._moving_seen = key if self._rest_state is None else None
 
     def _state_of(self, key: int) -> tuple[int, int, int, int]:
         """The path frame's number, status word, active command and FIFO depth, computed
@@ -301,7 +311,7 @@ class SimRobot:
             self._echo = self._sensor = (NAN, NAN)
         if self._sonar_values() != before:  # the telemetry notes the new values
             self._sonar_new = True
-            self._seen = None
+            self._seen = self._moving_seen = None
 
     def run(self, duration_s: float) -> None:
         """Advance by ``duration_s`` of simulated time (whole periods)."""
