@@ -229,6 +229,7 @@ def _gave_up(fault: LinkFault, robot: FifoRobot, feeder: Feeder, link: MasterLin
         link.ledger.expected = None
         link.ledger.trusted = None
         link.ledger.since_idle = 0
+        link.ledger.course.lost()
     if not robot.logged_on:
         _keep_trying(link.command, c.Logon(), out)
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 from protocol import wire
+from protocol.course import Course
 from protocol.dialect import Dialect
 from protocol.errors import FAULT_REASONS, LinkFault
 from protocol.intent import CANCEL, exposure
@@ -86,7 +87,8 @@ class Ledger:
     ``unknown``: commands of a delivery whose fate the link could not find out (the count
     could not be read after it): the count may be ``expected`` or that much more until the
     feeder settles it (:meth:`protocol.feeder.Feeder.settle`); ``in_doubt``: commands of the
-    delivery being settled now (they may be in the FIFO already)."""
+    delivery being settled now (they may be in the FIFO already); ``course``: where the
+    delivered work leaves the robot (``paper``: checked when it rests)."""
 
     known: RobotStatus | None = None
     expected: int | None = None
@@ -97,6 +99,7 @@ class Ledger:
     in_doubt: int = 0
 
     cancel_in_doubt: bool = False
+    course: Course = field(default_factory=Course)
 
     def suspect_cancel(self) -> bool:
         """Line noise may have reached the robot as CANCEL: True when work is at risk for
@@ -212,7 +215,9 @@ def deliver(line: Line, cmds: Sequence[Command]) -> RobotStatus:
     count0 = ledger.expected if ledger.expected is not None else base.count
     if base.room is not None and base.room < n:
         raise refusal(line.url, what, base, False, n)
-    return _send(line, request, n, count0, base)
+    after = _send(line, request, n, count0, base)
+    ledger.course.delivered(cmds)
+    return after
 
 
 def _send(line: Line, request: Params | Run, n: int, count0: int,

@@ -83,8 +83,7 @@ class Feeder:
             return False
         delta = (state.count - self._count0) % 256
         if delta == k:
-            for _ in range(k):
-                self.outbox.popleft()
+            self.link.ledger.course.delivered([self.outbox.popleft() for _ in range(k)])
             self.link.stats.lost_acks += 1
             self.link.stats.delivered += k
             self.link.ledger.delivered(self._count0, k, state)

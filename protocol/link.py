@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 
 from protocol import codec, delivery, hello, wire
+from protocol.course import check_rest
 from protocol.delivery import Ledger, LinkStats, Transient, deliver, reconcile, refusal
 from protocol.dialect import dialect_named
 from protocol.errors import DialectMismatch, LinkFault, NotSupported
@@ -28,9 +29,9 @@ from protocol.packets import (
     Receipt,
     Request,
     RoomReply,
-    Run,
     Simple,
     TruthReply,
+    mnemonic,
 )
 from protocol.patience import Patience
 from protocol.port import PORT_ERRORS, LinkConfig, Port, RobotStatus, open_port
@@ -144,7 +145,7 @@ class MasterLink:
 
     def _attempt(self, request: Request) -> codec.Acted | codec.Answered | codec.Reported:
         """One exchange. Raises Transient on a fault, LinkFault when the port is closed."""
-        what = _name(request)
+        what = mnemonic(request)
         end = self._end
         end.reset()
         self.payload_out = False  # True once this exchange's parameters are on the line
@@ -193,7 +194,7 @@ class MasterLink:
         behind the echo; or, for a packet with parameters, a robot that swallows a probe GET
         as one of them (it got ``sent`` and waits for the rest). A robot that answers the
         probe was idle: it took CANCEL."""
-        what = _name(sent)
+        what = mnemonic(sent)
         self._sleep(3 * self._byte_s)
         trailing = self._read(64, what) if self._port.in_waiting else b""
         if isinstance(sent, Query):
@@ -234,12 +235,12 @@ class MasterLink:
         ev = self._attempt(request)
         assert isinstance(ev, codec.Answered)
         clean = ev.reply == wire.ACK and (
-            ev.receipt is not None or self._quiet_for(2 * self._byte_s, _name(request)))
+            ev.receipt is not None or self._quiet_for(2 * self._byte_s, mnemonic(request)))
         return ev.reply, ev.receipt, clean
 
     def name(self, request: Request) -> str:
         """The paper's mnemonic of ``request``, for messages."""
-        return _name(request)
+        return mnemonic(request)
 
     def resync(self, what: str) -> None:
         """Leave the line quiet for ``resync_s`` (the robot drops any half packet), flush."""
@@ -251,7 +252,7 @@ class MasterLink:
         self._flush_input(what, inspect=False)
 
     def _give_up(self, request: Request, last: Transient) -> LinkFault:
-        return last.fault(self.url, _name(request), self.config.attempts)
+        return last.fault(self.url, mnemonic(request), self.config.attempts)
 
     def exchange(self, request: Request) -> codec.Acted | codec.Answered | codec.Reported:
         """One exchange with resends after transient faults and NAK (not for slow commands:
@@ -267,12 +268,12 @@ class MasterLink:
             except Transient as t:
                 self.stats.fault(t.reason)
                 last = t
-                self._resync(_name(request))
+                self._resync(mnemonic(request))
                 continue
             if isinstance(ev, codec.Answered) and ev.reply == wire.NAK:
                 self.stats.naks += 1
                 last = Transient("checksum", "robot answered NAK")
-                self._resync(_name(request))
+                self._resync(mnemonic(request))
                 continue
             self._undo_forgeries()
             return ev
@@ -282,7 +283,7 @@ class MasterLink:
 
     def _listen(self, request: Query) -> bytes:
         """Write ``request``'s byte and collect what comes back until the line is quiet."""
-        what = _name(request)
+        what = mnemonic(request)
         self._flush_input(what)
         self.stats.exchanges += 1
         self._write(request.head(), what)
@@ -329,7 +330,7 @@ class MasterLink:
                     break
             last = hello.greeting_fault(raw, events, self.config)
             self.stats.fault(last.reason)
-            self._resync(_name(request))
+            self._resync(mnemonic(request))
         if heard:
             robot = dialect_named(heard[-1])
             raise DialectMismatch(self.url, hello.mismatch_message(
@@ -352,13 +353,26 @@ class MasterLink:
         """One status word: W (with the room) where the dialect has it, else GET (whose type
         byte, unlike GGET's, is no single flip from an A-type byte)."""
         if wire.ROOM_CODE in self.dialect.queries:
-            reply = self.room()
-            return RobotStatus(reply.status, reply.room)
-        ev = self.exchange(Query("Z"))
-        assert isinstance(ev, codec.Reported) and isinstance(ev.reply, PoseReply)
-        self.ledger.observe(RobotStatus(ev.reply.status), check=False)
+            room = self.room()
+            return RobotStatus(room.status, room.room)
+        reply = self._pose_reply("Z")
+        self._check_rest(reply)
         assert self.ledger.known is not None
         return self.ledger.known
+
+    def _pose_reply(self, code: str) -> PoseReply:
+        """GET (Z) or GGET (N), its status word noted, not compared with the count."""
+        ev = self.exchange(Query(code))
+        assert isinstance(ev, codec.Reported) and isinstance(ev.reply, PoseReply)
+        self.ledger.observe(RobotStatus(ev.reply.status), check=False)
+        return ev.reply
+
+    def _check_rest(self, reply: PoseReply) -> None:
+        """``paper``, all sent accepted: if it rests, is it where that work ends (course.py)?"""
+        ledger = self.ledger
+        if (self.dialect.forgeable and not self._repairing and not ledger.unknown
+                and not ledger.mismatch and reply.status >> 8 == ledger.expected):
+            check_rest(ledger.course, reply, lambda: self._pose_reply(reply.code), self.url)
 
     def state(self) -> RobotStatus:
         """The status word (and room, where the dialect tells it), read until it can be
@@ -384,6 +398,7 @@ class MasterLink:
         assert isinstance(ev, codec.Reported) and isinstance(ev.reply, PoseReply)
         self.ledger.observe(RobotStatus(ev.reply.status))
         reconcile(self)
+        self._check_rest(ev.reply)
         return report_from_reply(ev.reply)
 
     def truth(self) -> tuple[Pose, Pose, int]:
@@ -425,6 +440,7 @@ class MasterLink:
             return None
         if isinstance(cmd, c.Get | c.GGet):
             return self.pose("path" if isinstance(cmd, c.Get) else "reference")
+        self.ledger.course.commanded(cmd)
         request = to_packet(cmd)
         if isinstance(request, Simple):
             self._simple(request)
@@ -442,7 +458,7 @@ class MasterLink:
         """An A command: CAN is a refusal; where the robot answers nothing (``paper``) the
         status word read after it must show its effect."""
         ev = self.exchange(request)
-        what = _name(request)
+        what = mnemonic(request)
         if isinstance(ev, codec.Acted):
             self._confirm_by_status(what, ev.code)
         else:
@@ -481,14 +497,3 @@ class MasterLink:
         """The last status word (and room) the link read or inferred."""
         return self.ledger.known
 
-
-def _name(request: Request) -> str:
-    """The paper's mnemonic for a request, for messages (``MOVE 3`` for a manual move; a RUN
-    of one: its command's)."""
-    if isinstance(request, Run) and len(request.items) == 1:
-        request = request.items[0]
-    code = request.code
-    spec = c.COMMANDS.by_code(code)
-    if spec is None:
-        return wire.EXTRA_MNEMONICS.get(code, code)
-    return f"{spec.mnemonic} {spec.wire.index(code) + 1}" if spec.coded else spec.mnemonic

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from protocol import wire
 from protocol.errors import PacketError
+from robot import commands as c
 
 
 def _check_int16(name: str, value: int) -> None:
@@ -236,3 +237,15 @@ class Receipt:
 REPLY_TYPES: dict[str, type[PoseReply] | type[RoomReply] | type[TruthReply]] = {
     "Z": PoseReply, "N": PoseReply, "W": RoomReply, "Y": TruthReply,
 }
+
+
+def mnemonic(request: Request) -> str:
+    """The paper's mnemonic for a request, for messages (``MOVE 3`` for a manual move; a RUN
+    of one: its command's)."""
+    if isinstance(request, Run) and len(request.items) == 1:
+        request = request.items[0]
+    code = request.code
+    spec = c.COMMANDS.by_code(code)
+    if spec is None:
+        return wire.EXTRA_MNEMONICS.get(code, code)
+    return f"{spec.mnemonic} {spec.wire.index(code) + 1}" if spec.coded else spec.mnemonic

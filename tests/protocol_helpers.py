@@ -14,6 +14,7 @@ from protocol.servant import RobotServant
 from robot import commands as c
 from robot.errors import FifoFull, WrongMode
 from robot.executive import PoseReport
+from robot.frames import Pose, compose, to_frame, wrap_angle
 from robot.status import Status, status_word
 
 
@@ -22,7 +23,11 @@ class FifoRobot:
     one every three polls and records it, so the test sees what was carried out and in which
     order. Fast commands act as the executive's do: LOGOFF, MANUAL/AUTO, HOLD/START (a held
     robot does not drain its FIFO), CANCEL (empties it: ``cancelled`` keeps what was lost),
-    manual moves only in MANUAL; ``fast`` records every fast command carried out."""
+    manual moves only in MANUAL; ``fast`` records every fast command carried out. It also
+    drives, ideally: each command carried out puts it exactly where that command ends by the
+    executive's rules (GO at its exit point, STOP at its frame's origin, GOREL as GO with the
+    frame relative to the previous path frame, SPIN turning on the spot), so that GET and
+    GGET report a pose a master can check (protocol/course.py)."""
 
     def __init__(self, capacity: int = 8, work_polls: int = 3) -> None:
         self.capacity = capacity
@@ -36,6 +41,8 @@ class FifoRobot:
         self.manual = False
         self.hold = False
         self._busy = 0
+        self.pose: Pose = (0.0, 0.0, 0.0)
+        self.frame: Pose = (0.0, 0.0, 0.0)
 
     def submit(self, cmd: c.Command) -> PoseReport | None:
         if isinstance(cmd, c.Logon):
@@ -75,9 +82,22 @@ class FifoRobot:
             if self._busy >= self.work_polls:
                 self._busy = 0
                 self.done.append(self.fifo.popleft())
+                self._drive(self.done[-1])
+
+    def _drive(self, cmd: c.Command) -> None:
+        match cmd:
+            case c.Go() | c.GoRel():
+                here = (cmd.x_mm, cmd.y_mm, cmd.theta_rad)
+                self.frame = compose(self.frame, here) if isinstance(cmd, c.GoRel) else here
+                self.pose = compose(self.frame, (cmd.exit_mm, 0.0, 0.0))
+            case c.Stop():
+                self.frame = self.pose = (cmd.x_mm, cmd.y_mm, cmd.theta_rad)
+            case c.Spin():
+                self.pose = (self.pose[0], self.pose[1], self.pose[2] + cmd.theta_rad)
 
     def report(self, code: str) -> PoseReport:
-        return PoseReport(float(len(self.done)), 0.0, 0.0, self.status())
+        x, y, theta = self.pose if code == "N" else to_frame(self.frame, self.pose)
+        return PoseReport(x, y, wrap_angle(theta), self.status())
 
     def fifo_room(self) -> int:
         return self.capacity - len(self.fifo)

@@ -8,19 +8,37 @@ from __future__ import annotations
 import math
 import re
 
+import numpy as np
 import pytest
 
 from protocol import codec
 from protocol.delivery import packet_for
 from protocol.dialect import PAPER
 from protocol.errors import LinkFault
-from protocol.faults import Edit, FaultRates
+from protocol.faults import Edit, FaultRates, MemoryLine
 from protocol.feeder import Feeder
 from robot import commands as c
+from robot.status import Status
 from tests.protocol_helpers import fifo_line, master
 
 CANCEL = ord("C")
 NOT_A_REPLY = 0x16  # ACK (0x06) with bit 4 flipped: no reply byte at all
+
+
+def realistic_path(rng: np.random.Generator) -> c.Command:
+    """A slow command with values a robot in a room meets, in wire units exactly."""
+    kind = rng.random()
+    mm = float(rng.integers(-3000, 3001))
+    turn = math.radians(float(rng.integers(-1800, 1801)) / 10.0)
+    if kind < 0.3:
+        return c.Go(mm, float(rng.integers(-3000, 3001)), turn, float(rng.integers(300, 2001)))
+    if kind < 0.55:
+        return c.GoRel(mm / 3, float(rng.integers(-1000, 1001)), turn / 2, 600.0)
+    if kind < 0.75:
+        return c.Stop(mm, float(rng.integers(-3000, 3001)), turn)
+    if kind < 0.9:
+        return c.Spin(turn)
+    return c.Velocity(float(rng.integers(200, 1001)))
 
 
 def busy_robot():  # type: ignore[no-untyped-def]
@@ -88,3 +106,114 @@ def test_a_c_seen_while_settling_a_naked_run_is_no_alarm_when_the_count_shows_it
     link.deliver(cmds)
     assert robot.accepted == 3 and list(robot.fifo) + robot.done == cmds
     assert link.stats.naks == 1 and robot.cancelled == []
+
+
+def run_of_three() -> list[c.Command]:
+    """A SPIN, a GOREL and a STOP: the robot rests at the STOP's origin (1500, 800 mm), far
+    ahead of where it stands (the origin) until it has driven them."""
+    return [c.Spin(math.radians(30.0)), c.GoRel(400.0, 0.0, 0.0, 200.0),
+            c.Stop(1500.0, 800.0, 0.0)]
+
+
+def forged_cancel_before_the_next_gget(line, *echo_edits: Edit) -> None:  # type: ignore[no-untyped-def]
+    """Script a garbage 'C' in front of the next type byte to the robot, and ``echo_edits``
+    (offsets counted from the robot's next byte) on the way back."""
+    to_master = line.carried("to_master")
+    line.script(Edit("to_robot", at=line.carried("to_robot"), action="insert", value=CANCEL),
+                *(Edit("to_master", at=to_master + e.at, action=e.action, value=e.value)
+                  for e in echo_edits))
+
+
+@pytest.mark.parametrize("reply", ["damaged", "clean"])
+def test_a_cancel_whose_echo_the_line_drops_is_found_by_where_the_robot_rests(
+        reply: str) -> None:
+    # seen at 5 %, 150,000 commands in: a RUN of 3 was ACKed cleanly (taken on trust), a
+    # garbage 'C' came in front of the next GGET, and the line dropped the robot's echo of
+    # it (and, there, one byte of the reply: the GGET failed and was read again). The robot
+    # emptied its FIFO; the status word then said IDLE with the count the master expected,
+    # as for a robot that finished, and nothing was reported. With the reply clean the
+    # exchange looks perfect. Where the robot rests tells: not at the end of the STOP.
+    robot, line, link = busy_robot()
+    cmds = run_of_three()
+    link.deliver(cmds)
+    assert link.stats.trusted == 3
+    edits = [Edit("to_master", at=0, action="drop")]
+    if reply == "damaged":
+        edits.append(Edit("to_master", at=5, action="drop"))
+    forged_cancel_before_the_next_gget(line, *edits)
+    with pytest.raises(LinkFault, match=re.escape(
+            "memory://robot: the robot rests 1500 mm before the end of its last path, short "
+            "of where the 3 commands (SPIN, GOREL, STOP) delivered since it was last at rest "
+            "end: line noise may have reached it as CANCEL, or altered one of them")) as caught:
+        link.pose()
+    assert caught.value.reason == "noise"
+    assert robot.cancelled == cmds and robot.done == []  # it did empty the FIFO
+    assert link.stats.resends == (1 if reply == "damaged" else 0)
+
+
+def test_a_robot_that_carried_its_queue_out_raises_no_alarm_and_is_checked_again() -> None:
+    # the same commands on a clean line: the robot rests where the STOP ends, every later
+    # rest is checked from there (a SPIN alone is checked by its heading)
+    robot, line, link = busy_robot()
+    robot.work_polls = 1
+    link.deliver(run_of_three())
+    line.sleep(0.1)
+    assert link.pose().status_word & Status.IDLE and link.ledger.course.pending == []
+    assert link.ledger.course.rest == (1500.0, 800.0, 0.0)
+    link.deliver([c.Spin(math.radians(-45.0))])
+    line.sleep(0.1)
+    report = link.pose()
+    assert report.theta_rad == pytest.approx(math.radians(-45.0))
+    assert link.ledger.course.pending == [] and robot.cancelled == []
+
+
+def test_a_spin_the_robot_did_not_make_is_found_by_its_heading() -> None:
+    robot, line, link = busy_robot()
+    robot.work_polls = 1
+    link.deliver([c.Stop(100.0, 0.0, 0.0)])
+    line.sleep(0.1)
+    link.pose()
+    robot.work_polls = 100
+    link.deliver([c.Spin(math.radians(90.0))])
+    forged_cancel_before_the_next_gget(line, Edit("to_master", at=0, action="drop"))
+    with pytest.raises(LinkFault, match=re.escape(
+            "the robot rests 90.0 deg and 0 mm from where its SPINs end, short of where the "
+            "1 command (SPIN) delivered since it was last at rest end")):
+        link.pose()
+
+
+def test_the_master_s_own_cancel_and_set_are_no_alarm() -> None:
+    robot, line, link = busy_robot()
+    link.deliver(run_of_three())
+    link.command(c.Cancel())
+    line.sleep(0.1)
+    assert link.pose().status_word & Status.IDLE and robot.cancelled == run_of_three()
+    robot.work_polls = 1
+    link.deliver([c.Stop(1000.0, 0.0, 0.0)])
+    link.command(c.GSetPose(0.0, 0.0, 0.0))  # the robot is told it stands elsewhere
+    line.sleep(0.1)
+    assert link.pose().status_word & Status.IDLE and link.ledger.course.pending == []
+
+
+def test_a_long_program_on_a_clean_line_with_the_paper_profile_raises_no_alarm() -> None:
+    # the executive with the paper profile's errors, over a clean line, fed as a session
+    # feeds it (batches while it drives, rests between): every rest passes the check
+    from protocol.emulator import Emulator
+    from robot.profile import load_profile
+    from robot.sim import SimRobot
+
+    rng = np.random.default_rng(7)
+    emulator = Emulator(SimRobot(load_profile("paper"), np.random.default_rng([7, 1])))
+    line = MemoryLine(emulator.poll, np.random.default_rng(1), FaultRates(), baud=9600)
+    link = master(line, PAPER)
+    link.command(c.Logon())
+    feeder = Feeder(link, max_batch=4)
+    rests = 0
+    for _ in range(12):
+        feeder.outbox.extend(realistic_path(rng) for _ in range(int(rng.integers(2, 6))))
+        while feeder.pending() or not link.pose().status_word & Status.IDLE:
+            feeder.step(refresh=True)
+            line.sleep(0.1)
+        rests += 1
+    assert rests == 12 and link.ledger.course.pending == []
+    assert len(emulator.sim.executive.fifo) == 0  # type: ignore[attr-defined]

@@ -16,8 +16,7 @@ import pytest
 from interpreter import dry_run, parse, run
 from interpreter.errors import ProgramError
 from protocol import wire
-from protocol.link import _name
-from protocol.packets import Params, Run
+from protocol.packets import Params, Run, mnemonic
 from protocol.translate import to_command, to_packet, to_run
 from robot import commands as c
 from robot.commands import COMMANDS, Command, declare
@@ -93,7 +92,7 @@ def test_the_wire_tables_translation_and_mnemonics_know_a_toy_command(toys: Toys
     assert to_command(packet) == nudge
     assert to_run([nudge, c.Spin(0.0)]) == Run((packet, Params("P", (0,))))
     assert to_packet(toys.toot(300.0)) == Params("K", (300,))
-    assert _name(packet) == "NUDGE" and _name(Params("K", (1,))) == "TOOT"
+    assert mnemonic(packet) == "NUDGE" and mnemonic(Params("K", (1,))) == "TOOT"
 
 
 def test_the_command_log_describes_a_toy_command_in_language_units(toys: Toys) -> None:
