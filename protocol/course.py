@@ -35,6 +35,7 @@ from robot import commands as c
 from robot.commands import Command
 from robot.frames import Pose, compose, to_frame, wrap_angle
 from robot.status import Status
+from robot.units import rad_to_deg, wire_to_rad
 
 WIRE_LIMIT_MM = 32767.0
 """A pose coordinate at or beyond this cannot be told on the wire (int16 mm)."""
@@ -74,7 +75,7 @@ def turned_short(pose: Pose, rest: Pose, turn_rad: float, slack: Slack) -> str |
     """Why ``pose`` cannot be ``rest`` after turning on the spot by ``turn_rad``; None if it
     can."""
     off_mm = math.hypot(pose[0] - rest[0], pose[1] - rest[1])
-    off_deg = abs(math.degrees(wrap_angle(pose[2] - rest[2] - turn_rad)))
+    off_deg = abs(rad_to_deg(wrap_angle(pose[2] - rest[2] - turn_rad)))
     if off_mm > slack.slack_mm or off_deg > slack.slack_deg:
         return f"{off_deg:.1f} deg and {off_mm:.0f} mm from where its SPINs end"
     return None
@@ -175,7 +176,7 @@ FAST_EFFECTS: dict[type[Command], Callable[[Course], None]] = {
 def reply_pose(reply: PoseReply, frame: Pose | None) -> Pose | None:
     """The reference-frame pose in a GGET reply, or in a GET reply given the path frame
     (None without it)."""
-    pose = (float(reply.x_mm), float(reply.y_mm), math.radians(reply.theta_ddeg / 10.0))
+    pose = (float(reply.x_mm), float(reply.y_mm), wire_to_rad(reply.theta_ddeg))
     if reply.code == "N":
         return pose
     return None if frame is None else compose(frame, pose)
