@@ -238,7 +238,7 @@ def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
     """Carried out against sent, aligned by content and order: lost (silently, or in a
     CANCEL the master reported), doubled, altered; the A commands the robot took from noise."""
     sent_keys = [to_packet(x) for x in sent]
-    aligned = align(sent_keys, [to_packet(x) for x in robot.done])
+    aligned = align(sent_keys, [to_packet(x) for x in robot.done], kind=_code)
     out.altered = len(aligned.altered)
     out.doubled = len(aligned.doubled)
     out.extra = len(aligned.extra)
@@ -254,6 +254,10 @@ def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
     for cmd in robot.fast:
         if not isinstance(cmd, c.Logon):
             out.forged[cmd.mnemonic] += 1
+
+
+def _code(packet: Hashable) -> Hashable:
+    return getattr(packet, "code", None)
 
 
 @dataclass
@@ -276,14 +280,17 @@ RESYNC = 3
 """Items that must agree in a row for the alignment to pick up again after a difference."""
 
 
-def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) -> Alignment:
+def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64,
+          kind: Callable[[Hashable], Hashable] | None = None) -> Alignment:
     """Align ``done`` (what the robot carried out, in order) with ``sent`` (what was queued,
     in order). Items are compared by value (wire packets). At a difference it looks up to
     ``window`` items ahead on both sides: ``sent`` resuming further on means items were lost;
     ``done`` resuming further on means the items skipped were doubled (each equal to one
     carried out within the last ``window`` matches: a resend) or came from nowhere; neither
     means one item was altered. (VELOCITY and SPIN values repeat over a long run, so only a
-    recent equal item counts as the original of a double.)"""
+    recent equal item counts as the original of a double.) ``kind``: an item's type (a
+    packet's code): an item altered right after lost ones is paired with the sent item of its
+    own kind (lost GO, GOREL then an altered GOREL, not an altered GO then two lost GORELs)."""
     out = Alignment()
     last_match: dict[Hashable, int] = {}
     i = j = 0
@@ -305,14 +312,31 @@ def align(sent: Sequence[Hashable], done: Sequence[Hashable], window: int = 64) 
                 (out.doubled if recent else out.extra).append(k)
             j += skip_done
         else:
-            out.altered.append((i, j))
-            i += 1
+            lost = _lost_before(sent, i, done, j, window, kind)
+            out.lost += range(i, i + lost)
+            out.altered.append((i + lost, j))
+            i += lost + 1
             j += 1
     out.lost += range(i, len(sent))
     for k in range(j, len(done)):
         recent = out.matched - last_match.get(done[k], -10 * window) <= window
         (out.doubled if recent else out.extra).append(k)
     return out
+
+
+def _lost_before(sent: Sequence[Hashable], i: int, done: Sequence[Hashable], j: int,
+                 window: int, kind: Callable[[Hashable], Hashable] | None) -> int:
+    """How many sent items from ``i`` on were lost before the one ``done[j]`` is an altered
+    copy of: 0 when ``sent[i]`` is of its kind (or no kind is given), else the first k
+    whose item is of its kind and after which the next RESYNC items agree."""
+    if kind is None or kind(sent[i]) == kind(done[j]):
+        return 0
+    after = done[j + 1:j + 1 + RESYNC]
+    for k in range(1, min(window, len(sent) - i - 1) + 1):
+        if (kind(sent[i + k]) == kind(done[j])
+                and list(sent[i + k + 1:i + k + 1 + len(after)]) == list(after)):
+            return k
+    return 0
 
 
 def _ahead(items: Sequence[Hashable], start: int, want: Sequence[Hashable], window: int

@@ -35,3 +35,14 @@ def test_a_value_seen_long_ago_is_not_a_double() -> None:
     done = [*range(250), 50, *range(250, 300)]
     got = align(sent, done)
     assert got.doubled == [] and got.extra == [250] and got.lost == []
+
+
+def test_an_altered_command_right_after_lost_ones_is_paired_with_one_of_its_kind() -> None:
+    # seen at 5 %: a CANCEL emptied GO and GOREL (reported), and the next GOREL arrived
+    # altered; paired by position it was the GO that was altered and two GORELs lost, one of
+    # them "silently" (it was in no CANCEL's list)
+    sent = [("Q", 1), ("G", 2), ("R", 3), ("R", 4), ("G", 5), ("P", 6), ("G", 7), ("Q", 8)]
+    done = [("Q", 1), ("R", 44), ("G", 5), ("P", 6), ("G", 7), ("Q", 8)]
+    got = align(sent, done, kind=lambda item: item[0])  # type: ignore[index]
+    assert got.lost == [1, 2] and got.altered == [(3, 1)] and got.extra == []
+    assert align(sent, done).lost == [2, 3]  # without kinds: by position
