@@ -24,7 +24,7 @@ from protocol.course import Course
 from protocol.dialect import Dialect
 from protocol.errors import FAULT_REASONS, LinkFault
 from protocol.intent import CANCEL, exposure
-from protocol.packets import Params, Receipt, Request, Run
+from protocol.packets import Params, Receipt, Request, Run, mnemonic
 from protocol.port import LinkConfig, RobotStatus
 from protocol.translate import to_packet, to_run
 from robot.errors import CommandRefused, FifoFull, OutOfRange, WrongMode
@@ -158,7 +158,7 @@ class Line(Protocol):
 
     def state(self) -> RobotStatus: ...
 
-    def name(self, request: Request) -> str: ...
+    def restore(self, state: RobotStatus) -> bool: ...
 
 
 def packet_for(cmds: Sequence[Command], dialect: Dialect) -> Params | Run:
@@ -210,7 +210,7 @@ def deliver(line: Line, cmds: Sequence[Command]) -> RobotStatus:
     ledger = line.ledger
     request = packet_for(cmds, line.dialect)
     n = len(cmds)
-    what = line.name(request)
+    what = mnemonic(request)
     base = ledger.known if ledger.expected is not None and ledger.known else line.state()
     count0 = ledger.expected if ledger.expected is not None else base.count
     if base.room is not None and base.room < n:
@@ -234,9 +234,10 @@ def _send(line: Line, request: Params | Run, n: int, count0: int,
 def _send_once(line: Line, request: Params | Run, n: int, count0: int,
                base: RobotStatus) -> RobotStatus:
     ledger, stats = line.ledger, line.stats
-    what = line.name(request)
+    what = mnemonic(request)
     last = Transient("no-echo", "never tried")
     cans = 0
+    restored = False
     for attempt in range(line.config.attempts):
         if attempt:
             stats.resends += 1
@@ -271,11 +272,30 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
             stats.false_acks += 1
             last = Transient("bad-reply", "ACK not borne out by the accepted count")
         if reply == wire.CAN:
-            stats.cans += 1
-            cans += 1
-            if cans >= 2:
-                raise refusal(line.url, what, after, False, n)
+            cans, restored = _after_can(line, what, after, n, cans, restored)
     raise last.fault(line.url, what, line.config.attempts)
+
+
+def _after_can(line: Line, what: str, state: RobotStatus, n: int, cans: int,
+               restored: bool) -> tuple[int, bool]:
+    """A ``paper`` CAN (one byte: the count read ``state`` shows nothing arrived): (CANs that
+    count, modes put back). The second that counts raises the refusal; a CAN after a mode
+    change the master never saw is not counted once the modes are put back."""
+    line.stats.cans += 1
+    if not restored and _unseen_forgery(line, state):
+        return cans, True
+    if cans + 1 >= 2:
+        raise refusal(line.url, what, state, False, n)
+    return cans + 1, restored
+
+
+def _unseen_forgery(line: Line, state: RobotStatus) -> bool:
+    """After a CAN in ``paper``: did line noise change the robot's modes without the master
+    seeing the echo (a forged LOGOFF is then known only by the refusal)? If so, and the
+    robot is not in ERROR (LOGON would acknowledge that), put them back: True."""
+    if not line.dialect.forgeable or state.status & Status.ERROR:
+        return False
+    return line.restore(state)
 
 
 def _count_after(line: Line, n: int) -> RobotStatus:
@@ -320,7 +340,7 @@ def _by_receipt(line: Line, request: Params | Run, n: int, count0: int, reply: i
         return line.ledger.delivered(count0, n, after)
     if reply == wire.CAN and moved == 0:
         line.stats.cans += 1
-        raise refusal(line.url, line.name(request), after, False, n)
+        raise refusal(line.url, mnemonic(request), after, False, n)
     return None
 
 

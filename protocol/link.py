@@ -37,9 +37,8 @@ from protocol.patience import Patience
 from protocol.port import PORT_ERRORS, LinkConfig, Port, RobotStatus, open_port
 from protocol.translate import poses_from_truth, report_from_reply, to_packet
 from robot import commands as c
+from robot.frames import Pose
 from robot.status import PoseReport
-
-Pose = tuple[float, float, float]
 
 __all__ = ["LinkConfig", "LinkStats", "MasterLink", "RobotStatus"]
 
@@ -221,12 +220,17 @@ class MasterLink:
             raise delivery.forged_cancel(self.url, self.ledger.at_risk())
         self._repairing = True
         try:
-            status = self._status_once()
-            for code in self.intent.repairs(status.status):
-                self.stats.repairs += 1
-                self._simple(Simple(code))
+            self.restore(self._status_once())
         finally:
             self._repairing = False
+
+    def restore(self, state: RobotStatus) -> bool:
+        """Put a robot in ``state`` back in the modes commanded; True if anything was sent."""
+        codes = self.intent.repairs(state.status)
+        for code in codes:
+            self.stats.repairs += 1
+            self._simple(Simple(code))
+        return bool(codes)
 
     def attempt_packet(self, request: Request) -> tuple[int, Receipt | None, bool]:
         """One exchange of a B packet: (reply byte, receipt, clean). Clean: an ACK with no
@@ -238,15 +242,8 @@ class MasterLink:
             ev.receipt is not None or self._quiet_for(2 * self._byte_s, mnemonic(request)))
         return ev.reply, ev.receipt, clean
 
-    def name(self, request: Request) -> str:
-        """The paper's mnemonic of ``request``, for messages."""
-        return mnemonic(request)
-
     def resync(self, what: str) -> None:
         """Leave the line quiet for ``resync_s`` (the robot drops any half packet), flush."""
-        self._resync(what)
-
-    def _resync(self, what: str) -> None:
         self._end.reset()
         self._sleep(self.config.resync_s)
         self._flush_input(what, inspect=False)
@@ -268,12 +265,12 @@ class MasterLink:
             except Transient as t:
                 self.stats.fault(t.reason)
                 last = t
-                self._resync(mnemonic(request))
+                self.resync(mnemonic(request))
                 continue
             if isinstance(ev, codec.Answered) and ev.reply == wire.NAK:
                 self.stats.naks += 1
                 last = Transient("checksum", "robot answered NAK")
-                self._resync(mnemonic(request))
+                self.resync(mnemonic(request))
                 continue
             self._undo_forgeries()
             return ev
@@ -330,7 +327,7 @@ class MasterLink:
                     break
             last = hello.greeting_fault(raw, events, self.config)
             self.stats.fault(last.reason)
-            self._resync(mnemonic(request))
+            self.resync(mnemonic(request))
         if heard:
             robot = dialect_named(heard[-1])
             raise DialectMismatch(self.url, hello.mismatch_message(
@@ -416,7 +413,7 @@ class MasterLink:
                 ev = self.exchange(request) if self._truth_supported else self._attempt(request)
             except Transient as t:
                 self.stats.fault(t.reason)
-                self._resync("Y")
+                self.resync("Y")
                 if t.reason != "no-echo":
                     continue
                 self.pose()  # alive? raises LinkFault if the line itself is dead

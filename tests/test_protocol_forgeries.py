@@ -18,6 +18,7 @@ from protocol.errors import LinkFault
 from protocol.faults import Edit, FaultRates, MemoryLine
 from protocol.feeder import Feeder
 from robot import commands as c
+from robot.errors import WrongMode
 from robot.status import Status
 from tests.protocol_helpers import fifo_line, master
 
@@ -217,3 +218,25 @@ def test_a_long_program_on_a_clean_line_with_the_paper_profile_raises_no_alarm()
         rests += 1
     assert rests == 12 and link.ledger.course.pending == []
     assert len(emulator.sim.executive.fifo) == 0  # type: ignore[attr-defined]
+
+
+def test_a_logoff_forged_unseen_is_put_back_at_the_can_and_the_command_goes_once() -> None:
+    # seen at 5 % (15 give-ups in 150,000 commands): a garbage 'F' in front of a delivery's
+    # type byte, its echo dropped: the robot logged off and refused the delivery with CAN,
+    # and the master, which never saw the LOGOFF, reported "not logged on". The count shows
+    # nothing arrived, the status word shows LOGON gone: LOGON goes back, then the command.
+    robot, line, link = busy_robot()
+    forged = Edit("to_robot", at=line.carried("to_robot"), action="insert", value=ord("F"))
+    line.script(forged, Edit("to_master", at=line.carried("to_master"), action="drop"))
+    link.deliver([c.Velocity(300.0)])
+    assert [type(cmd) for cmd in robot.fast] == [c.Logon, c.Logoff, c.Logon]
+    assert robot.accepted == 1 and list(robot.fifo) + robot.done == [c.Velocity(300.0)]
+    assert link.stats.cans == 1 and link.stats.repairs == 1
+
+
+def test_a_can_from_a_robot_the_master_logged_off_itself_is_still_a_refusal() -> None:
+    robot, _, link = busy_robot()
+    link.command(c.Logoff())
+    with pytest.raises(WrongMode, match="not logged on"):
+        link.deliver([c.Velocity(300.0)])
+    assert robot.accepted == 0 and link.stats.repairs == 0
