@@ -85,13 +85,27 @@ def _light(rgba: Rgba, alpha: int = 255) -> Rgba:
 
 def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None) -> list[Any]:
     """Time columns: ``sim_time`` (duration, s) and, for live sessions, ``wall_time``
-    (timestamp, seconds since the epoch)."""
+    (timestamp, seconds since the epoch); either may be given already converted
+    (:func:`time_stamps`)."""
     import rerun as rr
 
-    out = [rr.TimeColumn(SIM_TIME, duration=np.asarray(sim_s, dtype=np.float64))]
+    sim = sim_s if sim_s.dtype.kind == "m" else np.asarray(sim_s, dtype=np.float64)
+    out = [rr.TimeColumn(SIM_TIME, duration=sim)]
     if wall_s is not None:
-        out.append(rr.TimeColumn(WALL_TIME, timestamp=np.asarray(wall_s, dtype=np.float64)))
+        wall = wall_s if wall_s.dtype.kind == "M" else np.asarray(wall_s, dtype=np.float64)
+        out.append(rr.TimeColumn(WALL_TIME, timestamp=wall))
     return out
+
+
+def time_stamps(sim_s: np.ndarray, wall_s: np.ndarray | None
+                ) -> tuple[np.ndarray, np.ndarray | None]:
+    """``sim_s`` (n,) s as ``timedelta64[ns]`` and ``wall_s`` (n,) s since the epoch (or
+    None) as ``datetime64[ns]``, converted as ``rr.TimeColumn`` converts seconds (so the
+    same whole nanoseconds): for a batch whose rows go to several entities, once."""
+    sim = (np.asarray(sim_s, dtype=np.float64) * 1e9).astype("timedelta64[ns]")
+    if wall_s is None:
+        return sim, None
+    return sim, (np.asarray(wall_s, dtype=np.float64) * 1e9).astype("datetime64[ns]")
 
 
 def set_time(rec: Any, sim_s: float, wall_s: float | None) -> None:
@@ -239,24 +253,49 @@ def f64_array(values: np.ndarray) -> Any:
     return pa.array(np.asarray(values, dtype=np.float64))
 
 
+def row_offsets(counts: np.ndarray | None, n: int) -> np.ndarray:
+    """Offsets (n + 1,) int32 of a column whose row i holds ``counts[i]`` values (one each
+    when ``counts`` is None)."""
+    if counts is None:
+        return np.arange(n + 1, dtype=np.int32)
+    out = np.zeros(n + 1, dtype=np.int32)
+    np.cumsum(counts, out=out[1:])
+    return out
+
+
+def component_column(descriptor: Any, batch: Any, offsets: np.ndarray) -> Any:
+    """A column of ``send_columns``: ``batch`` (a rerun ``...Batch`` of every row's values
+    laid end to end) cut into rows at ``offsets``. The same column the archetypes'
+    ``columns()`` make, without their per-call checks and unit-length partition (about
+    0.1 ms each for a batch of 16,384 rows)."""
+    import rerun as rr
+
+    return rr.ComponentColumn(descriptor, batch, offsets=offsets)
+
+
 def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
                    y_cm: np.ndarray, theta_rad: np.ndarray) -> None:
     """Poses, one per row: the entity's transform (a translation in cm and a rotation about
     the z axis), which places the static shapes logged under it, and the exact values as
     ``x_cm``, ``y_cm``, ``theta_deg`` (float64)."""
     import rerun as rr
+    from rerun import components as rc
 
     n = len(x_cm)
-    half = np.asarray(theta_rad, dtype=np.float64) / 2.0
+    theta = np.asarray(theta_rad, dtype=np.float64)
+    half = theta / 2.0
     translation = np.zeros((n, 3), dtype=np.float32)  # rerun's own type: no conversion
     translation[:, 0], translation[:, 1] = x_cm, y_cm
     quaternion = np.zeros((n, 4), dtype=np.float32)  # x, y, z, w: about z
     quaternion[:, 2], quaternion[:, 3] = np.sin(half), np.cos(half)
+    offsets = row_offsets(None, n)
     cols = [
-        *rr.Transform3D.columns(translation=translation, quaternion=quaternion),
+        component_column(rr.Transform3D.descriptor_translation(),
+                         rc.Translation3DBatch(translation), offsets),
+        component_column(rr.Transform3D.descriptor_quaternion(),
+                         rc.RotationQuatBatch(quaternion), offsets),
         *rr.AnyValues.columns(x_cm=f64_array(x_cm), y_cm=f64_array(y_cm),
-                              theta_deg=f64_array(rad_to_deg(np.asarray(theta_rad,
-                                                                        dtype=np.float64)))),
+                              theta_deg=f64_array(rad_to_deg(theta))),
     ]
     rec.send_columns(entity, indexes=idx, columns=cols)
 
@@ -265,11 +304,14 @@ def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: n
                 ) -> None:
     """At most one point per row; a NaN row holds no point (nothing drawn then)."""
     import rerun as rr
+    from rerun import components as rc
 
     valid = np.isfinite(x_cm) & np.isfinite(y_cm)
-    xy = np.column_stack([x_cm[valid], y_cm[valid]]).astype(np.float32)
-    rec.send_columns(entity, indexes=idx, columns=rr.Points2D.columns(
-        positions=xy).partition(valid.astype(np.int32)))
+    xy = np.empty((int(np.count_nonzero(valid)), 2), dtype=np.float32)
+    xy[:, 0], xy[:, 1] = x_cm[valid], y_cm[valid]
+    rec.send_columns(entity, indexes=idx, columns=[component_column(
+        rr.Points2D.descriptor_positions(), rc.Position2DBatch(xy),
+        row_offsets(valid, len(valid)))])
 
 
 def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
@@ -292,9 +334,11 @@ def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
 def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray) -> None:
     """One scalar per row (a time series)."""
     import rerun as rr
+    from rerun import components as rc
 
-    rec.send_columns(entity, indexes=idx, columns=rr.Scalars.columns(
-        scalars=np.asarray(values, dtype=np.float64)))
+    values = np.asarray(values, dtype=np.float64)
+    rec.send_columns(entity, indexes=idx, columns=[component_column(
+        rr.Scalars.descriptor_scalars(), rc.ScalarBatch(values), row_offsets(None, len(values)))])
 
 
 def send_contacts(rec: Any, robot_id: int, idx: list[Any], xy_cm: Sequence[np.ndarray],

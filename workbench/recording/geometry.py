@@ -6,6 +6,7 @@ unit of every ``world/`` entity of a recording.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -113,25 +114,33 @@ class TrailSegments:
     def extend(self, x_cm: np.ndarray, y_cm: np.ndarray) -> np.ndarray:
         """Add positions (1-D arrays, cm, in time order); the new stretch, (k, 2) cm, from
         the previous stretch's end (k = 1 for the first position, 0 when nothing moved)."""
-        if len(x_cm) == 0:
+        n = len(x_cm)
+        if n == 0:
             return np.zeros((0, 2))
-        pts = np.column_stack([x_cm, y_cm]).astype(np.float64)
-        prev = self._end if self._end is not None else pts[:1]
-        steps = np.hypot(*np.diff(np.vstack([prev, pts]), axis=0).T)
-        travel = self._travel_cm + np.cumsum(steps)
-        bins = np.floor(travel / self.step_cm)
-        keep = np.diff(np.concatenate([[np.floor(self._travel_cm / self.step_cm)], bins])) > 0
-        keep[-1] = True
+        x, y = np.asarray(x_cm, dtype=np.float64), np.asarray(y_cm, dtype=np.float64)
         start = self._end
+        prev_x, prev_y = (x[0], y[0]) if start is None else (start[0], start[1])
+        steps = np.hypot(np.diff(x, prepend=prev_x), np.diff(y, prepend=prev_y))
+        travel = np.cumsum(steps)
+        travel += self._travel_cm
+        bins = np.floor(travel / self.step_cm)
+        keep = np.empty(n, dtype=bool)  # where the travel passes another step, and the end
+        keep[0] = bins[0] > math.floor(self._travel_cm / self.step_cm)
+        np.greater(bins[1:], bins[:-1], out=keep[1:])
+        keep[-1] = True
         if start is None:
             keep[0] = True  # the very first position starts the trail
-        self._end = pts[-1].copy()
+        self._end = np.array([x[-1], y[-1]])
         self._travel_cm = float(travel[-1])
-        if start is None:
-            return pts[keep]
-        if not steps.any():
+        if start is not None and not steps.any():
             return np.zeros((0, 2))  # nothing moved
-        return np.vstack([start[None, :], pts[keep]])
+        k = int(np.count_nonzero(keep))
+        first = 0 if start is None else 1
+        out = np.empty((first + k, 2))
+        if start is not None:
+            out[0] = start
+        out[first:, 0], out[first:, 1] = x[keep], y[keep]
+        return out
 
 
 # ---------------------------------------------------------------------- reference paths

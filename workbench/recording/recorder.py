@@ -81,6 +81,7 @@ class SessionRecorder:
         self._closed = False
         self._layout: Any = None
         self._polled: list[RobotStreams] = []  # robots without telemetry, polled each step
+        self._every_step = False  # live, or robots to poll: look at every step
         self._steps_left = batch_rows  # steps until the next batch is due
         self._area = Bounds()  # what the grid must cover (cm)
         self._grid: Grid | None = None
@@ -137,6 +138,7 @@ class SessionRecorder:
             raise RecordingError("this recorder already records a session")
         self.session = session
         self.live = bool(session.realtime)
+        self._every_step = self.live or bool(self._polled)
         self._note_clock(session.now_s)
         ent.log_world_frame(self.rec)
         self._layout = session.layout
@@ -159,6 +161,7 @@ class SessionRecorder:
         self._robots[rid] = robot
         if robot.telemetry is None:
             self._polled.append(robot)
+            self._every_step = True
         ent.log_robot_styles(self.rec, rid, robot.body_cm,
                              wheels=robot.telemetry is not None)
         if send_blueprint:
@@ -180,22 +183,29 @@ class SessionRecorder:
             self._clock_wall.append(time.time())
 
     def _on_step(self, session: Session) -> None:
-        """After every session step: poll robots without telemetry, pick up robots that
-        joined, send a batch when one is due: every ``batch_rows`` steps (a robot adds at
-        most a row a step) or, live, every ``live_flush_s`` of wall time. Called 100 times a
-        simulated second, so it does little else."""
+        """After every session step: count it, and when a batch is due, or anything needs
+        a look each step (a live session, robots to poll), :meth:`_look`. Called 100 times a
+        simulated second: a session not watched live whose robots all keep telemetry (every
+        simulated one) pays a counter here. (A robot that joins is picked up at its first
+        log line, a layout that changes at the next look; only the console, which is live,
+        changes the layout.)"""
+        self._steps_left -= 1
+        if self._steps_left <= 0 or self._every_step:
+            self._look(session)
+
+    def _look(self, session: Session) -> None:
+        """Poll robots without telemetry, pick up robots that joined and a new layout, send
+        a batch when one is due: every ``batch_rows`` steps (a robot adds at most a row a
+        step) or, live, every ``live_flush_s`` of wall time."""
         if self._closed:
             return
-        self._steps_left -= 1
         if self.live:
             self._note_clock(session.now_s)
         if self._polled:
             for robot in self._polled:
                 robot.poll(session.now_s)
         if len(session.handles) != len(self._robots):
-            for rid, handle in session.handles.items():
-                if rid not in self._robots:
-                    self._add_robot(rid, handle).poll(session.now_s)
+            self._join(session)
         if session.layout is not self._layout:  # the console loaded another layout
             self._new_layout(session.layout)
         due = self._steps_left <= 0
@@ -204,6 +214,12 @@ class SessionRecorder:
             due = time.monotonic() - self._last_flush_wall >= gap
         if due:
             self.flush()
+
+    def _join(self, session: Session) -> None:
+        """Pick up the robots that joined the session."""
+        for rid, handle in list(session.handles.items()):
+            if rid not in self._robots:
+                self._add_robot(rid, handle).poll(session.now_s)
 
     def _new_layout(self, layout: Any) -> None:
         self._layout = layout
@@ -216,6 +232,8 @@ class SessionRecorder:
         """A command-log line: to the console log; path commands to the robot's paths."""
         if self._closed:
             return
+        if self.session is not None and len(self.session.handles) != len(self._robots):
+            self._join(self.session)  # a LOGON added it: its line is logged after
         mark = CONSOLE_MARKS.get(entry.kind, "*")
         self._console.append((entry.time_s, time.time(), f"robot {entry.robot_id} {mark} "
                               f"{entry.text}", CONSOLE_LEVELS.get(entry.kind, "INFO")))
@@ -251,6 +269,8 @@ class SessionRecorder:
         if self.session is None:
             return
         start = time.thread_time()  # the cost, not the wall time a loaded machine adds to it
+        if self.session.layout is not self._layout:
+            self._new_layout(self.session.layout)
         wall = time.time() if self.live else None
         for robot in self._robots.values():
             robot.send(self.rec, self._wall_at, self.live)

@@ -79,9 +79,12 @@ class RobotStreams:
         self.seen = Bounds()
         """Where the robot's trail and reference paths reach (cm): what the grid covers."""
 
-    def filtered(self, name: str, rows: Rows) -> Rows:
-        """The rows of entity part ``name`` worth sending now."""
-        return self.filters.setdefault(name, ChangeFilter()).take(rows)
+    def filter(self, name: str) -> ChangeFilter:
+        """The filter of entity part ``name``."""
+        found = self.filters.get(name)
+        if found is None:
+            found = self.filters[name] = ChangeFilter()
+        return found
 
     def pending(self) -> int:
         """Rows collected and not yet taken."""
@@ -119,30 +122,41 @@ class RobotStreams:
         return self._send_polled(rec, live)
 
     def _send_telemetry(self, rec: Any, wall_at: Any) -> int:
+        """The telemetry's new rows, read with the last row taken before them (row 0 of
+        the block, when there is one) so that each entity's filter compares with it and
+        sends the row it held back without copying it in (:meth:`ChangeFilter.take_block`).
+        Every conversion is one array operation over the block; an entity whose rows all
+        changed gets views of them."""
         tel = self.telemetry
         assert tel is not None
         n = len(tel) - self.sent
         if n <= 0:
             return 0
-        cols = tel.columns(self.sent)
+        repeats = self.sent > 0
+        cols = tel.columns(self.sent - 1 if repeats else 0)
         self.sent += n
-        tel.release(self.sent)  # sent: the session need not keep them
+        tel.release(self.sent - 1)  # sent: the session need not keep them (but the last)
         t = cols["time_s"]
         wall = wall_at(t)
-        tx, ty, tth = (mm_to_cm(cols["true_x_mm"]), mm_to_cm(cols["true_y_mm"]),
-                       cols["true_theta_rad"])
-        self._part(rec, "true", Rows(t, wall, np.column_stack([tx, ty, tth])))
-        self._part(rec, "estimate", Rows(t, wall, np.column_stack(
-            [mm_to_cm(cols["est_x_mm"]), mm_to_cm(cols["est_y_mm"]),
-             cols["est_theta_rad"]])))
-        self._part(rec, "target", Rows(t, wall, mm_to_cm(np.column_stack(
-            [cols["target_x_mm"], cols["target_y_mm"]]))))
+        stamps = ent.time_stamps(t, wall)  # rerun's times, converted once for every entity
+        tx, ty = mm_to_cm(cols["true_x_mm"]), mm_to_cm(cols["true_y_mm"])
+        parts: dict[str, tuple[np.ndarray, ...]] = {
+            "true": (tx, ty, cols["true_theta_rad"]),
+            "estimate": (mm_to_cm(cols["est_x_mm"]), mm_to_cm(cols["est_y_mm"]),
+                         cols["est_theta_rad"]),
+            "target": (mm_to_cm(cols["target_x_mm"]), mm_to_cm(cols["target_y_mm"])),
+        }
         for side, kind in WHEELS:
-            self._part(rec, f"{side}/{kind}", Rows(
-                t, wall, cols[f"{TELEMETRY_KEY[kind]}_{side}_mm_s"][:, None]))
-        self._send_sonar(rec, t, wall, cols)
-        self._send_status(rec, t, wall, cols["status"].astype(np.int64))
-        self._send_trail(rec, tx, ty, float(t[-1]), None if wall is None else float(wall[-1]))
+            parts[f"{side}/{kind}"] = (cols[f"{TELEMETRY_KEY[kind]}_{side}_mm_s"],)
+        parts["sonar"] = _sonar_columns(cols)
+        for name, values in parts.items():
+            self._emit(rec, name, self.filter(name).take_block(
+                Rows(*stamps, values), repeats_last=repeats))
+        new = slice(1 if repeats else 0, None)
+        self._send_status(rec, t[new], None if wall is None else wall[new],
+                          cols["status"][new].astype(np.int64))
+        self._send_trail(rec, tx[new], ty[new], float(t[-1]),
+                         None if wall is None else float(wall[-1]))
         self._send_contacts(rec, wall_at)
         return n
 
@@ -178,13 +192,13 @@ class RobotStreams:
         est = np.array(p.est, dtype=np.float64)
         true = np.array(p.true, dtype=np.float64)
         ex, ey = mm_to_cm(est[:, 0]), mm_to_cm(est[:, 1])
-        self._part(rec, "estimate", Rows(t, wall, np.column_stack([ex, ey, est[:, 2]])))
+        self._part(rec, "estimate", Rows(t, wall, (ex, ey, est[:, 2])))
         has_true = np.isfinite(true).all(axis=1)
         if has_true.any():
             tt = true[has_true]
             self._part(rec, "true", Rows(t[has_true], None if wall is None else
-                                              wall[has_true], np.column_stack(
-                [mm_to_cm(tt[:, 0]), mm_to_cm(tt[:, 1]), tt[:, 2]])))
+                                         wall[has_true],
+                                         (mm_to_cm(tt[:, 0]), mm_to_cm(tt[:, 1]), tt[:, 2])))
         self._send_status(rec, t, wall, np.array(p.status, dtype=np.int64))
         # polled robots: the trail of what the robot reported
         self._send_trail(rec, ex, ey, float(t[-1]), None if wall is None else float(wall[-1]))
@@ -194,7 +208,7 @@ class RobotStreams:
     def _part(self, rec: Any, name: str, rows: Rows) -> None:
         """Send the rows of entity part ``name`` (true, estimate, target, sonar, or a wheel
         ``side/kind``) that are worth sending."""
-        self._emit(rec, name, self.filtered(name, rows))
+        self._emit(rec, name, self.filter(name).take(rows))
 
     def _emit(self, rec: Any, name: str, rows: Rows) -> None:
         if not len(rows):
@@ -202,29 +216,15 @@ class RobotStreams:
         idx = ent.time_indexes(rows.sim_s, rows.wall_s)
         v, rid = rows.values, self.robot_id
         if name in ("true", "estimate"):
-            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, v[:, 0], v[:, 1],
-                               v[:, 2])
+            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, *v)
         elif name == "target":
-            ent.send_points(rec, ent.robot_entity(rid, name), idx, v[:, 0], v[:, 1])
+            ent.send_points(rec, ent.robot_entity(rid, name), idx, *v)
         elif name == "sonar":  # columns: echo x, y, range, sensor x, y
-            ent.send_sonar(rec, ent.robot_entity(rid, name), idx, v[:, 3:5], v[:, 0:2],
-                           v[:, 2])
+            ent.send_sonar(rec, ent.robot_entity(rid, name), idx, np.column_stack(v[3:5]),
+                           np.column_stack(v[0:2]), v[2])
         else:
             side, kind = name.split("/")
-            ent.send_scalars(rec, ent.wheel_entity(rid, side, kind), idx, v[:, 0])
-
-    def _send_sonar(self, rec: Any, t: np.ndarray, wall: np.ndarray | None,
-                    cols: dict[str, np.ndarray]) -> None:
-        """The ray starts at the sonar that saw the echo (``sonar_x/y_mm``: of a ring, the
-        one whose echo was the nearest); with no echo nothing is drawn, so the sensor's place
-        is left out then (NaN) and a robot whose sonar sees nothing sends no sonar rows while
-        it drives."""
-        echo = mm_to_cm(np.column_stack([cols["echo_x_mm"], cols["echo_y_mm"]]))
-        seen = np.isfinite(echo).all(axis=1)
-        sensor = mm_to_cm(np.column_stack([cols["sonar_x_mm"], cols["sonar_y_mm"]]))
-        sensor[~seen] = np.nan
-        self._part(rec, "sonar", Rows(t, wall, np.column_stack(
-            [echo, mm_to_cm(cols["sonar_range_mm"]), sensor])))
+            ent.send_scalars(rec, ent.wheel_entity(rid, side, kind), idx, v[0])
 
     def _send_status(self, rec: Any, t: np.ndarray, wall: np.ndarray | None,
                      words: np.ndarray) -> None:
@@ -264,3 +264,16 @@ class RobotStreams:
             rows = filt.close()
             if rows is not None:
                 self._emit(rec, name, rows)
+
+
+def _sonar_columns(cols: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """The sonar entity's columns: echo x, y, range, sensor x, y (cm). The ray starts at the
+    sonar that saw the echo (``sonar_x/y_mm``: of a ring, the one whose echo was the
+    nearest); with no echo nothing is drawn, so the sensor's place is left out then (NaN)
+    and a robot whose sonar sees nothing sends no sonar rows while it drives."""
+    echo_x, echo_y = mm_to_cm(cols["echo_x_mm"]), mm_to_cm(cols["echo_y_mm"])
+    unseen = ~(np.isfinite(echo_x) & np.isfinite(echo_y))
+    sensor_x, sensor_y = mm_to_cm(cols["sonar_x_mm"]), mm_to_cm(cols["sonar_y_mm"])
+    sensor_x[unseen] = np.nan
+    sensor_y[unseen] = np.nan
+    return echo_x, echo_y, mm_to_cm(cols["sonar_range_mm"]), sensor_x, sensor_y
