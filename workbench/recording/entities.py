@@ -83,17 +83,32 @@ def _light(rgba: Rgba, alpha: int = 255) -> Rgba:
     return ((r + 255) // 2, (g + 255) // 2, (b + 255) // 2, alpha)
 
 
+class TimeColumn:
+    """A column of one timeline's times for ``send_columns`` (rerun's ``TimeColumnLike``),
+    made from an arrow array of durations or timestamps in ns: without the copy and the
+    checks of ``rr.TimeColumn`` (about 60 us a column of 16,384 rows)."""
+
+    def __init__(self, timeline: str, times: Any) -> None:
+        self.timeline = timeline
+        self.times = times
+
+    def timeline_name(self) -> str:
+        return self.timeline
+
+    def as_arrow_array(self) -> Any:
+        return self.times
+
+
 def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None) -> list[Any]:
     """Time columns: ``sim_time`` (duration, s) and, for live sessions, ``wall_time``
     (timestamp, seconds since the epoch); either may be given already converted
     (:func:`time_stamps`)."""
-    import rerun as rr
+    import pyarrow as pa
 
-    sim = sim_s if sim_s.dtype.kind == "m" else np.asarray(sim_s, dtype=np.float64)
-    out = [rr.TimeColumn(SIM_TIME, duration=sim)]
-    if wall_s is not None:
-        wall = wall_s if wall_s.dtype.kind == "M" else np.asarray(wall_s, dtype=np.float64)
-        out.append(rr.TimeColumn(WALL_TIME, timestamp=wall))
+    sim, wall = (sim_s, wall_s) if sim_s.dtype.kind == "m" else time_stamps(sim_s, wall_s)
+    out = [TimeColumn(SIM_TIME, pa.array(sim, type=pa.duration("ns")))]
+    if wall is not None:
+        out.append(TimeColumn(WALL_TIME, pa.array(wall, type=pa.timestamp("ns"))))
     return out
 
 
@@ -105,7 +120,9 @@ def time_stamps(sim_s: np.ndarray, wall_s: np.ndarray | None
     sim = (np.asarray(sim_s, dtype=np.float64) * 1e9).astype("timedelta64[ns]")
     if wall_s is None:
         return sim, None
-    return sim, (np.asarray(wall_s, dtype=np.float64) * 1e9).astype("datetime64[ns]")
+    wall = wall_s if wall_s.dtype.kind == "M" else \
+        (np.asarray(wall_s, dtype=np.float64) * 1e9).astype("datetime64[ns]")
+    return sim, wall
 
 
 def set_time(rec: Any, sim_s: float, wall_s: float | None) -> None:

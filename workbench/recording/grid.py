@@ -37,10 +37,13 @@ class Bounds:
     def add(self, xy_cm: np.ndarray) -> bool:
         """Grow to hold the points (k, 2) (NaN ignored); True when the box grew."""
         pts = np.asarray(xy_cm, dtype=np.float64).reshape(-1, 2)
-        pts = pts[np.isfinite(pts).all(axis=1)]
-        if not len(pts):
+        x, y = pts[:, 0], pts[:, 1]  # a column at a time: numpy's axis-0 reductions of
+        finite = np.isfinite(x) & np.isfinite(y)  # (k, 2) are several times slower
+        if not finite.all():
+            x, y = x[finite], y[finite]
+        if not len(x):
             return False
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        lo, hi = (float(x.min()), float(y.min())), (float(x.max()), float(y.max()))
         grown = (lo[0] < self.x_min or lo[1] < self.y_min or hi[0] > self.x_max
                  or hi[1] > self.y_max)
         self.x_min, self.y_min = min(self.x_min, lo[0]), min(self.y_min, lo[1])
