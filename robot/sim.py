@@ -107,6 +107,7 @@ class SimRobot:
         self._seen: int | None = None  # the state key of the last kept row (_record)
         self._moving_seen: int | None = None  # the same while moving, else None
         self._state_key: int | None = None  # the key of _state
+        self._noted: int | None = None  # the key of the state last noted
         self._state: tuple[int, int, int, int] = (-1, 0, 0, 0)  # frame, status, seq, depth
         self._sonar_new = True  # the sonar's values not noted yet
 
@@ -244,10 +245,14 @@ class SimRobot:
         (each kept once per change)."""
         telemetry = self.telemetry
         assert telemetry is not None
-        frame, status, seq, depth = self._state_of(key)
-        telemetry.note_state(frame, frame, status, seq, depth)
+        if key != self._noted:
+            frame, status, seq, depth = self._state_of(key)
+            telemetry.note_state(frame, frame, status, seq, depth)
+            self._noted = key
         if self._sonar_new:
-            telemetry.note_sonar(*self._sonar_values())
+            echo, sensor = self._echo, self._sensor
+            telemetry.note_sonar(self._sonar_early, self._sonar_range, echo[0], echo[1],
+                                 sensor[0], sensor[1])
             self._sonar_new = False
         self._seen = key
 
@@ -273,7 +278,7 @@ class SimRobot:
         ``cast_cones`` call for all its readings of the period."""
         obstacles = self._obstacles
         assert obstacles is not None  # tick senses only with obstacles
-        before = self._sonar_values()
+        before = (self._sonar_early, self._sonar_range, self._echo, self._sensor)
         s = self.profile.sonar
         a, b = self._last_true, self.plant.pose
         sensors = []  # (x, y, heading, half angle): every heeded sonar halfway, then at the end
@@ -309,7 +314,7 @@ class SimRobot:
             self._sensor = (sensors[j][0], sensors[j][1])
         else:
             self._echo = self._sensor = (NAN, NAN)
-        if self._sonar_values() != before:  # the telemetry notes the new values
+        if (self._sonar_early, best, self._echo, self._sensor) != before:  # noted when kept
             self._sonar_new = True
             self._seen = self._moving_seen = None
 

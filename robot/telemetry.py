@@ -100,22 +100,23 @@ class _ChangeLog:
     ``rows[i]`` up to the next entry's."""
 
     def __init__(self, width: int) -> None:
-        self.width = width  # (a Struct would not deep-copy: the format is packed per call)
-        self._format = f"={width}d"
+        self.width = width
         self.rows: list[int] = []
         self.values: list[bytes] = []  # packed, so that equal means the same bits
 
-    def note(self, row: int, values: tuple[float, ...]) -> None:
-        """``values`` hold from row ``row`` on (a no-op when they hold already)."""
-        packed = struct.pack(self._format, *values)
-        if self.values and packed == self.values[-1]:
+    def note(self, row: int, packed: bytes) -> None:
+        """The values ``packed`` (``width`` float64s) hold from row ``row`` on (a no-op when
+        they hold already)."""
+        rows, values = self.rows, self.values
+        if values and packed == values[-1]:
             return
-        if self.rows and self.rows[-1] == row:  # noted again before the row came
-            del self.rows[-1], self.values[-1]
-            if self.values and packed == self.values[-1]:
+        if rows and rows[-1] == row:  # noted again before the row came
+            rows.pop()
+            values.pop()
+            if values and packed == values[-1]:
                 return
-        self.rows.append(row)
-        self.values.append(packed)
+        rows.append(row)
+        values.append(packed)
 
     def at(self, first: int, n: int) -> np.ndarray:
         """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64 (new)."""
@@ -197,19 +198,22 @@ class Telemetry:
                    fifo_depth: int) -> None:
         """The :data:`STATE` values of the next row appended and of the rows after it, until
         noted again (a row without a target reads back ``aim_frame`` -1 whatever is noted)."""
-        self._state.note(self._rows(), (frame, aim_frame, status, active_seq, fifo_depth))
+        self._state.note(self._rows(), _STATE_ROW.pack(frame, aim_frame, status, active_seq,
+                                                       fifo_depth))
 
-    def note_sonar(self, *values: float) -> None:
-        """The :data:`SONAR` values (in that order) of the next row appended and of the rows
-        after it, until noted again."""
-        self._sonar.note(self._rows(), values)
+    def note_sonar(self, early_mm: float, range_mm: float, echo_x_mm: float, echo_y_mm: float,
+                   sonar_x_mm: float, sonar_y_mm: float) -> None:
+        """The :data:`SONAR` values of the next row appended and of the rows after it, until
+        noted again."""
+        self._sonar.note(self._rows(), _SONAR_ROW.pack(early_mm, range_mm, echo_x_mm,
+                                                       echo_y_mm, sonar_x_mm, sonar_y_mm))
 
     def append(self, row: tuple[float, ...]) -> None:
         """Add one row: ``STORED_WIDTH`` numbers in the order of :data:`STORED` (floats, or
         ints, stored as their float64 values)."""
         item = row.__getitem__
-        self._state.note(self._rows(), tuple(map(item, _AT[STATE])))
-        self._sonar.note(self._rows(), tuple(map(item, _AT[SONAR])))
+        self._state.note(self._rows(), _STATE_ROW.pack(*map(item, _AT[STATE])))
+        self._sonar.note(self._rows(), _SONAR_ROW.pack(*map(item, _AT[SONAR])))
         self._staged.append(_pack(*map(item, _AT[PER_TICK])))
 
     @property
@@ -330,6 +334,8 @@ class Telemetry:
 
 
 _pack = ROW.pack
+_STATE_ROW = struct.Struct(f"={len(STATE)}d")
+_SONAR_ROW = struct.Struct(f"={len(SONAR)}d")
 
 
 def _unpack(packed: list[bytes]) -> np.ndarray:

@@ -162,6 +162,7 @@ def test_released_blocks_are_let_go_and_the_rows_after_them_read_back_as_before(
     t, rows = filled
     t.release(BLOCK_ROWS + 5)  # the first block is all before row BLOCK_ROWS + 5
     assert t.first_row == BLOCK_ROWS and len(t) == len(rows)
+    assert t._state.rows[0] == BLOCK_ROWS  # the state noted for the rows let go goes too
     assert np.array_equal(t.stored(BLOCK_ROWS + 3), rows[BLOCK_ROWS + 3:])
     assert np.array_equal(t.stored(0), rows[BLOCK_ROWS:])  # what was let go is not there
     t.release(len(rows))  # the staged rows are never let go
