@@ -89,9 +89,10 @@ def main() -> int:
         readings.append((first._sonar_early, first._sonar_range, first._echo, first._sensor))
 
     first._sense = grab
-    drive(first, args.laps)
+    sensed_s, sensed_ticks = drive(first, args.laps)
     print(f"bench_row: the square x{args.laps}, best of {args.repeats}, load average "
-          f"{os.getloadavg()[0]:.2f} at start")
+          f"{os.getloadavg()[0]:.2f} at start; in the room, sensing for real, the session "
+          f"alone costs {sensed_s / sensed_ticks * 1e6:.1f} us a tick")
     for name, make in (
             ("open floor", lambda record: SimRobot(profile, np.random.default_rng(0),
                                                     record=record)),
