@@ -21,8 +21,8 @@ from robot.telemetry import (
 FRAMES = [(0.0, 0.0, 0.0), (1000.0, -20.0, 1.5), (-3.0, 7.0, -2.9)]
 
 
-@pytest.fixture
-def filled() -> tuple[Telemetry, np.ndarray]:
+@pytest.fixture(scope="module")
+def filled_once() -> tuple[Telemetry, np.ndarray]:
     """Rows of distinct numbers, their frames numbered among FRAMES (some without aim)."""
     n = 2 * BLOCK_ROWS + 37
     rows = np.arange(n * STORED_WIDTH, dtype=np.float64).reshape(-1, STORED_WIDTH)
@@ -33,6 +33,13 @@ def filled() -> tuple[Telemetry, np.ndarray]:
     for row in rows:
         t.append(tuple(row))
     return t, rows
+
+
+@pytest.fixture
+def filled(filled_once) -> tuple[Telemetry, np.ndarray]:
+    """A copy of ``filled_once`` of the test's own (a copy is independent: tested)."""
+    t, rows = filled_once
+    return t.copy(), rows.copy()
 
 
 @pytest.mark.parametrize("start", [0, 5, BLOCK_ROWS - 1, BLOCK_ROWS, BLOCK_ROWS + 3,
