@@ -304,7 +304,8 @@ def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
     translation = np.zeros((n, 3), dtype=np.float32)  # rerun's own type: no conversion
     translation[:, 0], translation[:, 1] = x_cm, y_cm
     quaternion = np.zeros((n, 4), dtype=np.float32)  # x, y, z, w: about z
-    quaternion[:, 2], quaternion[:, 3] = np.sin(half), np.cos(half)
+    np.sin(half, out=quaternion[:, 2], casting="same_kind")  # float64, then float32
+    np.cos(half, out=quaternion[:, 3], casting="same_kind")
     offsets = row_offsets(None, n)
     cols = [
         component_column(rr.Transform3D.descriptor_translation(),

@@ -40,9 +40,13 @@ if TYPE_CHECKING:
     from protocol.handle import RobotHandle
     from workbench.session import LogEntry, Session
 
-BATCH_ROWS = 4 * BLOCK_ROWS
-"""Rows per batch of a session not watched live: each batch costs about 3 ms whatever its
-size (rerun builds a chunk per entity per call, some 0.3 ms each), so batches are large."""
+BATCH_ROWS = 16 * BLOCK_ROWS
+"""Telemetry rows per batch of a session not watched live, all its robots together: a batch
+has fixed costs (a ``send_columns`` call per entity, rerun's chunk for each), so batches are
+large: 65,536 rows cost 0.09 us a tick less than 16,384 on the square (about 10 MB staged
+before they go; ``benchmarks/bench_recording.py``)."""
+MIN_BATCH_STEPS = BLOCK_ROWS // 4
+"""Steps per batch at the least, however many robots share :data:`BATCH_ROWS`."""
 
 CLOSE_FLUSH_S = 5.0
 """How long closing waits for the sinks to take what is left (a viewer that went away would
@@ -60,8 +64,10 @@ class SessionRecorder:
     """Records one session into one ``rerun.RecordingStream``.
 
     ``rec`` is the stream (already given its sinks); :meth:`open` makes one. ``batch_rows``:
-    telemetry rows per ``send_columns`` batch (:data:`BATCH_ROWS`, four of the telemetry's
-    sealed blocks: a batch then never converts rows still being staged);
+    telemetry rows per ``send_columns`` batch, of all robots together (:data:`BATCH_ROWS`;
+    a robot adds at most a row a step, so a batch is due every ``batch_rows`` steps
+    divided by the robots keeping telemetry, at least :data:`MIN_BATCH_STEPS` or
+    ``batch_rows`` if that is less);
     ``live_flush_s``: wall time between batches in a realtime session.
     """
 
@@ -148,6 +154,7 @@ class SessionRecorder:
         for rid, handle in sorted(session.handles.items()):
             self._add_robot(rid, handle, send_blueprint=False)
             self._area.add(mm_to_cm(np.array(handle.latest().estimated[:2])))
+        self._steps_left = self._batch_steps()
         self._update_grid()
         self._send_blueprint()
         for entry in session.log:
@@ -195,8 +202,8 @@ class SessionRecorder:
 
     def _look(self, session: Session) -> None:
         """Poll robots without telemetry, pick up robots that joined and a new layout, send
-        a batch when one is due: every ``batch_rows`` steps (a robot adds at most a row a
-        step) or, live, every ``live_flush_s`` of wall time."""
+        a batch when one is due: every ``batch_rows`` rows (:meth:`_batch_steps`) or, live,
+        every ``live_flush_s`` of wall time."""
         if self._closed:
             return
         if self.live:
@@ -283,7 +290,12 @@ class SessionRecorder:
             self._clock_wall[:] = self._clock_wall[-1:]
         self._last_flush_wall = time.monotonic()
         self._flush_cost_s = time.thread_time() - start
-        self._steps_left = self.batch_rows
+        self._steps_left = self._batch_steps()
+
+    def _batch_steps(self) -> int:
+        """Steps until the next batch: ``batch_rows`` rows of all robots with telemetry."""
+        keeping = sum(r.telemetry is not None for r in self._robots.values())
+        return max(min(MIN_BATCH_STEPS, self.batch_rows), self.batch_rows // max(keeping, 1))
 
     def _update_grid(self) -> None:
         """Log the grid again when what it must cover has outgrown it."""
