@@ -26,6 +26,7 @@ import bisect
 import math
 import struct
 from collections import deque
+from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -73,7 +74,9 @@ a target reads back with ``aim_frame`` -1)."""
 
 STORED_INDEX = {name: i for i, name in enumerate(STORED)}
 STORED_WIDTH = len(STORED)
-_DERIVED = ("path_x_mm", "path_y_mm", "path_theta_rad", "target_x_mm", "target_y_mm")
+_PATH = ("path_x_mm", "path_y_mm", "path_theta_rad")
+_TARGET = ("target_x_mm", "target_y_mm")
+_DERIVED = _PATH + _TARGET
 """The columns computed when read, not stored."""
 assert set(COLUMNS) - set(STORED) == set(_DERIVED)
 
@@ -273,26 +276,31 @@ class Telemetry:
             out[i] = cols[name]
         return out.T
 
-    def _derived(self, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def _derived(self, raw: dict[str, np.ndarray], names: Sequence[str] = _DERIVED
+                 ) -> dict[str, np.ndarray]:
         """The path pose and the target of stored rows (columns by name), from the frames
-        (``Executive.path_pose`` and ``Executive.target``, on arrays)."""
+        (``Executive.path_pose`` and ``Executive.target``, on arrays): those of the two
+        that ``names`` asks for."""
+        wanted = set(names)
         if not len(raw["time_s"]):
-            return {name: np.empty(0) for name in _DERIVED}
+            return {name: np.empty(0) for name in _DERIVED if name in wanted}
         frames = np.array(self._frames).reshape(-1, 5).T  # x, y, theta, cos, sin
-        i = raw["frame"].astype(np.intp)
-        fx, fy, ft, fc, fs = (np.take(v, i) for v in frames)
-        dx, dy = raw["est_x_mm"] - fx, raw["est_y_mm"] - fy
-        i = np.maximum(raw["aim_frame"].astype(np.intp), 0)
-        ax, ay, _, ac, as_ = (np.take(v, i) for v in frames)
-        xd, yd = raw["aim_x_mm"], raw["aim_y_mm"]  # NaN without a target
-        return {
-            "path_x_mm": fc * dx + fs * dy,
-            "path_y_mm": -fs * dx + fc * dy,
-            "path_theta_rad": np.remainder(raw["est_theta_rad"] - ft + math.pi, TWO_PI)
-            - math.pi,
-            "target_x_mm": ax + ac * xd - as_ * yd,
-            "target_y_mm": ay + as_ * xd + ac * yd,
-        }
+        out: dict[str, np.ndarray] = {}
+        if wanted & set(_PATH):
+            i = raw["frame"].astype(np.intp)
+            fx, fy, ft, fc, fs = (np.take(v, i) for v in frames)
+            dx, dy = raw["est_x_mm"] - fx, raw["est_y_mm"] - fy
+            out["path_x_mm"] = fc * dx + fs * dy
+            out["path_y_mm"] = -fs * dx + fc * dy
+            out["path_theta_rad"] = np.remainder(raw["est_theta_rad"] - ft + math.pi,
+                                                 TWO_PI) - math.pi
+        if wanted & set(_TARGET):
+            i = np.maximum(raw["aim_frame"].astype(np.intp), 0)
+            ax, ay, _, ac, as_ = (np.take(v, i) for v in frames)
+            xd, yd = raw["aim_x_mm"], raw["aim_y_mm"]  # NaN without a target
+            out["target_x_mm"] = ax + ac * xd - as_ * yd
+            out["target_y_mm"] = ay + as_ * xd + ac * yd
+        return out
 
     def release(self, before: int) -> None:
         """Let go of the sealed blocks whose rows all lie before row ``before`` (a consumer,
@@ -311,13 +319,15 @@ class Telemetry:
         """The number of the oldest row still kept (0 until :meth:`release` let some go)."""
         return self._released
 
-    def columns(self, start: int = 0) -> dict[str, np.ndarray]:
+    def columns(self, start: int = 0, names: Sequence[str] = COLUMNS
+                ) -> dict[str, np.ndarray]:
         """Rows from ``start`` on, as a dict of 1-D arrays by column name (the stored columns
         as views into new arrays of the rows: no copy each; the path pose and the target
-        computed)."""
+        computed): the columns ``names`` (of :data:`COLUMNS`; all by default; a reader that
+        needs neither the path pose nor the target is spared computing it)."""
         cols = self._parts(start)
-        cols.update(self._derived(cols))
-        return {name: cols[name] for name in COLUMNS}
+        cols.update(self._derived(cols, names))
+        return {name: cols[name] for name in names}
 
     def copy(self) -> Telemetry:
         """An independent copy."""

@@ -67,6 +67,19 @@ def test_columns_are_named_and_reads_do_not_alias_the_store(filled):
     assert len(copy) == len(rows) and len(t) == len(rows) + 1
 
 
+@pytest.mark.parametrize("names", [("time_s", "target_y_mm"), ("path_theta_rad",),
+                                   ("status", "est_x_mm"), COLUMNS[::-1]])
+def test_columns_asked_for_by_name_are_those_of_the_whole_read(filled, names):
+    """A reader naming its columns (the recorder: no path pose) gets them, bit for bit as
+    in the full read, and only them."""
+    t, _ = filled
+    full = t.columns(BLOCK_ROWS - 2)
+    some = t.columns(BLOCK_ROWS - 2, names)
+    assert list(some) == list(names)
+    for name in names:
+        assert np.array_equal(some[name], full[name], equal_nan=True), name
+
+
 def test_a_frame_is_numbered_once_while_it_is_the_same_object():
     t = Telemetry()
     frame = (1.0, 2.0, 0.5)
