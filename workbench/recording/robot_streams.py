@@ -35,6 +35,13 @@ DEFAULT_BODY_CM = (24.0, 22.0)
 WHEELS: tuple[tuple[str, str], ...] = tuple(
     (side, kind) for side in ("left", "right") for kind in ("command", "actual"))
 TELEMETRY_KEY = {"command": "cmd", "actual": "actual"}
+RECORDED: tuple[str, ...] = (
+    "time_s", "true_x_mm", "true_y_mm", "true_theta_rad", "est_x_mm", "est_y_mm",
+    "est_theta_rad", "target_x_mm", "target_y_mm",
+    *(f"{TELEMETRY_KEY[kind]}_{side}_mm_s" for side, kind in WHEELS),
+    "status", "sonar_range_mm", "echo_x_mm", "echo_y_mm", "sonar_x_mm", "sonar_y_mm")
+"""The telemetry columns a recording holds (``robot.telemetry.COLUMNS``; not the path
+pose, which the telemetry then need not compute)."""
 
 
 @dataclass
@@ -133,7 +140,7 @@ class RobotStreams:
         if n <= 0:
             return 0
         repeats = self.sent > 0
-        cols = tel.columns(self.sent - 1 if repeats else 0)
+        cols = tel.columns(self.sent - 1 if repeats else 0, RECORDED)
         self.sent += n
         tel.release(self.sent - 1)  # sent: the session need not keep them (but the last)
         t = cols["time_s"]
