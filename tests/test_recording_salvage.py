@@ -45,8 +45,9 @@ def test_whole_messages_stop_before_a_message_cut_short():
 
 @pytest.fixture(scope="module")
 def killed_recording(tmp_path_factory) -> Path:
-    """A real recording of a run killed with SIGKILL while it was writing: over 3 MB, so that
-    at least two whole telemetry batches (about 1 MB each) precede the kill."""
+    """A real recording of a run killed with SIGKILL while it was writing: over 10 MB, so
+    that at least two whole telemetry messages (an entity's batch of 65,536 rows, up to
+    about 4 MB) precede the kill."""
     target = tmp_path_factory.mktemp("killed") / "patrol.rrd"
     path = partial_path(target)  # where a run writes until its recording is whole
     proc = subprocess.Popen(
@@ -55,7 +56,7 @@ def killed_recording(tmp_path_factory) -> Path:
         stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
-        while not (path.exists() and path.stat().st_size > 3_000_000):
+        while not (path.exists() and path.stat().st_size > 10_000_000):
             assert proc.poll() is None, "the run ended before it could be killed"
             assert time.monotonic() < deadline, "the recording did not grow"
             time.sleep(0.05)
@@ -126,7 +127,7 @@ def test_a_recording_cut_in_the_middle_of_a_message_is_read_up_to_it(killed_reco
                                                                      killed_rows):
     data = killed_recording.read_bytes()
     # cut in the middle of the second telemetry batch (not at a fixed fraction of the file:
-    # a batch is about 1 MB, and where the kill fell decides how many were written)
+    # a batch's message is up to about 4 MB, and where the kill fell decides how many were written)
     spans = _message_spans(data)
     batches = [(start, end) for start, end in spans if end - start > 100_000]
     assert len(batches) >= 2 and spans[-1][0] > batches[1][0], spans  # more after it
