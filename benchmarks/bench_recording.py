@@ -1,6 +1,7 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
     python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
+    python benchmarks/bench_recording.py send [--laps 100] [--repeats 7] [--batch-rows 65536]
     python benchmarks/bench_recording.py run [--repeats 3] [--workbench PATH]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
     python benchmarks/bench_recording.py trial [--n 10000] [--workbench PATH]
@@ -12,6 +13,11 @@ its per-tick telemetry, and recorded by a ``SessionRecorder`` to a file; interle
 the machine's load hits all alike, best of ``--repeats``. Prints the wall and CPU time (CPU
 counts rerun's own threads too) and the ratios, measured in this one run. The library is the
 one importable here: run this file with another checkout's Python to measure that checkout.
+
+send: the recorder's send path alone, with nothing ticking beside it: the square's
+telemetry (``--laps`` laps) handed to a recorder's ``RobotStreams`` ``--batch-rows`` rows at a
+time, each batch sent to a file; the CPU time of the thread in it per row, and the part of it
+in rerun's ``send_columns``.
 
 run: ``workbench run benchmarks/long_square.rob --profile ideal`` (the square 100 times) as
 a user runs it, a child process each, with and without ``--save``, interleaved, best of
@@ -160,6 +166,80 @@ def overhead(laps: int, repeats: int) -> None:
     for label, seconds in parts.items():
         print(f"    {label:54s} {seconds:6.3f} s  {seconds / ticks * 1e6:5.2f} us a tick  "
               f"{seconds / main['alone']:5.1%} of alone")
+
+
+# ---------------------------------------------------------------------- send
+
+
+def send_path(laps: int, repeats: int, batch_rows: int) -> None:
+    """The recorder's send path alone (no session ticking beside it): the square's telemetry
+    handed to a ``RobotStreams`` ``batch_rows`` rows at a time, each batch sent to a file;
+    the session thread's CPU time in it, and in rerun's calls."""
+    import math
+
+    from robot import commands as c
+    from robot.telemetry import Telemetry
+    from workbench.recording.recorder import SessionRecorder
+    from workbench.recording.robot_streams import RobotStreams
+    from workbench.runner import make_session
+
+    square = [c.Go(1000.0, 0.0, 0.0, -200.0),
+              *[c.GoRel(0.0, 1000.0, math.pi / 2, -200.0)] * 3,
+              c.Stop(0.0, 0.0, -math.pi / 2)]
+    s: Any = make_session(["1=sim"], profile="ideal", seed=0, max_s=1e6, record=True)
+    s.execute([(1, c.Logon())] + [(1, cmd) for _ in range(laps) for cmd in square])
+    source = s.handles[1]
+    rows = [tuple(r) for r in source.telemetry().stored().tolist()]
+
+    class Handle:  # what RobotStreams asks of a robot's handle
+        def __init__(self, telemetry: Telemetry) -> None:
+            self._telemetry = telemetry
+
+        def telemetry(self) -> Telemetry:
+            return self._telemetry
+
+        def body(self) -> Any:
+            return source.body()
+
+    def one(path: Path) -> tuple[float, float]:
+        recorder = SessionRecorder.open(save=path)
+        spent = [0.0]
+        send = recorder.rec.send_columns
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t = time.thread_time()
+            try:
+                return send(*args, **kwargs)
+            finally:
+                spent[0] += time.thread_time() - t
+
+        recorder.rec.send_columns = timed
+        tel = Telemetry()
+        tel._frames = list(source.telemetry()._frames)  # the frames the rows number
+        streams = RobotStreams(1, Handle(tel))
+        total = 0.0
+        for start in range(0, len(rows), batch_rows):
+            for row in rows[start:start + batch_rows]:
+                tel.append(row)
+            t = time.thread_time()
+            streams.send(recorder.rec, lambda _t: None, False)
+            total += time.thread_time() - t
+        t = time.thread_time()
+        streams.close(recorder.rec)
+        total += time.thread_time() - t
+        recorder.close()
+        return total, spent[0]
+
+    with tempfile.TemporaryDirectory() as tmp:
+        one(Path(tmp) / "warm.rrd")
+        runs = [one(Path(tmp) / f"{i}.rrd") for i in range(repeats)]
+    n = len(rows)
+    total, in_rerun = min(r[0] for r in runs), min(r[1] for r in runs)
+    print(f"send: the square x{laps}'s telemetry ({n} rows) sent {batch_rows} rows a batch, "
+          f"best of {repeats}, {load()}")
+    print(f"  send path {total * 1e3:.1f} ms ({total / n * 1e6:.3f} us a row), of it rerun's "
+          f"send_columns {in_rerun * 1e3:.1f} ms ({in_rerun / n * 1e6:.3f} us), the rest "
+          f"{(total - in_rerun) / n * 1e6:.3f} us a row")
 
 
 # ---------------------------------------------------------------------- run
@@ -351,6 +431,10 @@ def main() -> None:
     p = sub.add_parser("overhead")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=5)
+    p = sub.add_parser("send")
+    p.add_argument("--laps", type=int, default=100)
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--batch-rows", type=int, default=65536)
     p = sub.add_parser("run")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--workbench", default=shutil.which("workbench") or "workbench")
@@ -365,10 +449,14 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=14)
     p.add_argument("--cli", type=int, default=40)
     args = parser.parse_args()
+    if getattr(args, "workbench", None) and os.sep in args.workbench:
+        args.workbench = str(Path(args.workbench).resolve())  # the children run elsewhere
     if args.part == "fuzz":
         fuzz(args.tries, args.seed, args.cli)
     elif args.part == "overhead":
         overhead(args.laps, args.repeats)
+    elif args.part == "send":
+        send_path(args.laps, args.repeats, args.batch_rows)
     elif args.part == "run":
         run_cli(args.repeats, args.workbench)
     elif args.part == "idle":
