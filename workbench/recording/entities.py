@@ -106,9 +106,13 @@ def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None) -> list[Any]:
     import pyarrow as pa
 
     sim, wall = (sim_s, wall_s) if sim_s.dtype.kind == "m" else time_stamps(sim_s, wall_s)
-    out = [TimeColumn(SIM_TIME, pa.array(sim, type=pa.duration("ns")))]
+    # the nanoseconds as int64 arrow arrays viewed as times: no copy (pa.array of a
+    # timedelta64 array converts it, 110 us for 65,536 rows)
+    out = [TimeColumn(SIM_TIME, pa.array(np.ascontiguousarray(sim).view(np.int64))
+                      .view(pa.duration("ns")))]
     if wall is not None:
-        out.append(TimeColumn(WALL_TIME, pa.array(wall, type=pa.timestamp("ns"))))
+        out.append(TimeColumn(WALL_TIME, pa.array(np.ascontiguousarray(wall).view(np.int64))
+                              .view(pa.timestamp("ns"))))
     return out
 
 
