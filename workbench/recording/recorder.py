@@ -43,8 +43,8 @@ if TYPE_CHECKING:
 BATCH_ROWS = 16 * BLOCK_ROWS
 """Telemetry rows per batch of a session not watched live, all its robots together: a batch
 has fixed costs (a ``send_columns`` call per entity, rerun's chunk for each), so batches are
-large: 65,536 rows cost 0.09 us a tick less than 16,384 on the square (about 10 MB staged
-before they go; ``benchmarks/bench_recording.py``)."""
+large: the send path costs 0.57 us a row in batches of 65,536 rows, 0.70 in batches of
+16,384 (``python benchmarks/bench_recording.py send``; about 10 MB staged before they go)."""
 MIN_BATCH_STEPS = BLOCK_ROWS // 4
 """Steps per batch at the least, however many robots share :data:`BATCH_ROWS`."""
 
