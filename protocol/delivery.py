@@ -253,7 +253,7 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
         elif reply == wire.ACK and clean:
             return _trust(ledger, stats, request, n, count0, base)
         ledger.in_doubt = n if line.payload_out else 0
-        after = _count_after(line, n)
+        after = _count_after(line, n, count0)
         delta = (after.count - count0) % 256
         cancelled, ledger.cancel_in_doubt = ledger.cancel_in_doubt, False
         if delta == n:
@@ -298,19 +298,26 @@ def _unseen_forgery(line: Line, state: RobotStatus) -> bool:
     return line.restore(state)
 
 
-def _count_after(line: Line, n: int) -> RobotStatus:
-    """The state read that settles a doubtful try of n commands. When it fails the fate is
-    unknown (``Ledger.unknown``, settled later by the count), unless a CANCEL may have been
-    forged meanwhile: that is reported at once."""
+def _count_after(line: Line, n: int, count0: int) -> RobotStatus:
+    """The state read that settles a doubtful try of n commands (the count was ``count0``
+    before). A count that moved by neither 0 nor n is read once more before it is believed:
+    no robot's count does that, but a check value passes a damaged reply now and then (the
+    CRC-16 about 1 in 65,536). When a read fails the fate is unknown (``Ledger.unknown``,
+    settled later by the count), unless a CANCEL may have been forged meanwhile: that is
+    reported at once."""
     ledger = line.ledger
-    try:
-        return line.state()
-    except LinkFault:
-        ledger.unknown = n  # it may have arrived: only the count can tell, later
-        if ledger.cancel_in_doubt:  # and a CANCEL may have emptied it: say so now
-            ledger.cancel_in_doubt = False
-            raise forged_cancel(line.url, n) from None
-        raise
+    for _ in range(2):
+        try:
+            after = line.state()
+        except LinkFault:
+            ledger.unknown = n  # it may have arrived: only the count can tell, later
+            if ledger.cancel_in_doubt:  # and a CANCEL may have emptied it: say so now
+                ledger.cancel_in_doubt = False
+                raise forged_cancel(line.url, n) from None
+            raise
+        if (after.count - count0) % 256 in (0, n):
+            break
+    return after
 
 
 def _one_attempt(line: Line, request: Request, what: str

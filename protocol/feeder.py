@@ -79,6 +79,9 @@ class Feeder:
         if not k:
             return True
         state = self.link.patience.read(self.link.state)
+        if state is not None and (state.count - self._count0) % 256 not in (0, k):
+            state = self.link.patience.read(self.link.state)  # no robot's count does that:
+            # a check value passed a damaged reply (the CRC-16 about 1 in 65,536)? read again
         if state is None:
             return False
         delta = (state.count - self._count0) % 256

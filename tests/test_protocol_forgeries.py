@@ -13,10 +13,11 @@ import pytest
 
 from protocol import codec
 from protocol.delivery import packet_for
-from protocol.dialect import PAPER
+from protocol.dialect import CHECKED, CRC16, PAPER
 from protocol.errors import LinkFault
 from protocol.faults import Edit, FaultRates, MemoryLine
 from protocol.feeder import Feeder
+from protocol.packets import RoomReply
 from robot import commands as c
 from robot.errors import WrongMode
 from robot.status import Status
@@ -240,3 +241,24 @@ def test_a_can_from_a_robot_the_master_logged_off_itself_is_still_a_refusal() ->
     with pytest.raises(WrongMode, match="not logged on"):
         link.deliver([c.Velocity(300.0)])
     assert robot.accepted == 0 and link.stats.repairs == 0
+
+
+def test_a_count_no_robot_could_have_is_read_again_before_the_link_gives_up() -> None:
+    # checked at 5 %, once in 1,000,000 commands: "RUN: accepted count moved by 191,
+    # expected 3 or 0". A receipt arrives damaged, and the W read that settles the RUN is a
+    # damaged reply whose CRC-16 happens to pass (1 in 65,536): its count is 65 behind. The
+    # count is read once more before it is believed; the RUN did arrive.
+    robot, _, line = fifo_line(0, FaultRates(), CHECKED)
+    robot.work_polls = 100
+    link = master(line, CHECKED, attempts=3)
+    link.command(c.Logon())
+    link.state()
+    cmds = [c.Velocity(300.0), c.Spin(math.radians(5.7)), c.Velocity(400.0)]
+    forged = CRC16.seal("W", RoomReply(5, int(Status.LOGON) | (191 << 8)).body())
+    at = line.carried("to_master")
+    line.script(Edit("to_master", at=at + 2, action="flip", value=3),  # the receipt's room
+                *(Edit("to_master", at=at + 9 + k, action="replace", value=byte)
+                  for k, byte in enumerate(forged)))  # the W reply after the echo
+    after = link.deliver(cmds)
+    assert after.count == 3 and robot.accepted == 3 and list(robot.fifo) + robot.done == cmds
+    assert link.stats.lost_acks == 1 and link.stats.resends == 0
