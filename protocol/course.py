@@ -17,10 +17,11 @@ pose's X coordinate in the last path's frame is at least that path's end less ``
 and the heading that rest's plus the turns, within ``slack_mm`` and ``slack_deg``. A robot
 that carried its queue out always passes (the executive's rule; the paper profile over a long
 program is tested); one that a CANCEL cut short passes only when it happens to stand beyond
-the end of the last path, or when what it lost moves nothing (VELOCITY). A failed check is
-read once more (the 8-bit sum passes about 1 in 256 damaged replies) before it is reported.
-Pure geometry on floats: poses (x mm, y mm, theta rad) in the robot's reference frame, as
-GGET reports them.
+the end of the last path, or when what it lost moves nothing (VELOCITY). A status word with
+ERROR forgets the work instead (the robot may have given up its motion, as after a bump).
+A failed check is read once more (the 8-bit sum passes about 1 in 256 damaged replies)
+before it is reported. Pure geometry on floats: poses (x mm, y mm, theta rad) in the
+robot's reference frame, as GGET reports them.
 """
 
 from __future__ import annotations
@@ -189,7 +190,10 @@ def check_rest(course: Course, reply: PoseReply, reread: Callable[[], PoseReply]
     its last rest ends; a failed check is read again (``reread``, the same query) and, if
     that agrees, raised as ``LinkFault("noise")`` naming the commands."""
     for attempt in range(2):
-        if not reply.status & Status.IDLE or reply.status & Status.ERROR:
+        if reply.status & Status.ERROR:  # it may have given up its motion (a bump): the
+            course.moved()  # person acknowledges that; what it did before is unchecked
+            return
+        if not reply.status & Status.IDLE:
             return
         pose = reply_pose(reply, course.frame)
         why = None if pose is None else course.short(pose)

@@ -12,12 +12,13 @@ import numpy as np
 import pytest
 
 from protocol import codec
+from protocol.course import Course, check_rest
 from protocol.delivery import packet_for
 from protocol.dialect import CHECKED, CRC16, PAPER
 from protocol.errors import LinkFault
 from protocol.faults import Edit, FaultRates, MemoryLine
 from protocol.feeder import Feeder
-from protocol.packets import RoomReply
+from protocol.packets import PoseReply, RoomReply
 from robot import commands as c
 from robot.errors import WrongMode
 from robot.status import Status
@@ -262,3 +263,17 @@ def test_a_count_no_robot_could_have_is_read_again_before_the_link_gives_up() ->
     after = link.deliver(cmds)
     assert after.count == 3 and robot.accepted == 3 and list(robot.fifo) + robot.done == cmds
     assert link.stats.lost_acks == 1 and link.stats.resends == 0
+
+
+def test_a_robot_in_error_is_not_checked_and_its_work_is_forgotten() -> None:
+    # a bump gives up the motion under way (ERROR, FIFO kept): short of the end, but not
+    # from noise; once the person acknowledges it the rest is checked afresh
+    course = Course()
+    course.delivered(run_of_three())
+    error = PoseReply("N", 0, 0, 0, int(Status.LOGON | Status.ERROR | Status.IDLE) | 3 << 8)
+    check_rest(course, error, lambda: error, "memory://robot")
+    assert course.pending == [] and course.rest is None
+    course.delivered([c.Spin(1.0)])
+    idle = PoseReply("N", 0, 0, 0, int(Status.LOGON | Status.IDLE) | 4 << 8)
+    check_rest(course, idle, lambda: idle, "memory://robot")  # no rest known: unchecked
+    assert course.rest == (0.0, 0.0, 0.0)
