@@ -41,6 +41,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.wire_trace import Tracer
 from protocol.dialect import dialect_named
 from protocol.errors import LinkFault
 from protocol.faults import FaultRates, MemoryLine, VirtualClock
@@ -127,6 +128,7 @@ class Outcome:
     faults: dict[str, int] = field(default_factory=dict)
     examples: list[str] = field(default_factory=list)
     give_up_examples: dict[str, str] = field(default_factory=dict)
+    lost_examples: list[tuple[int, c.Command]] = field(default_factory=list)
 
     def per_million(self, n: int) -> float:
         return 1e6 * n / max(1, self.commands)
@@ -136,7 +138,7 @@ class Outcome:
 
 
 def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0,
-        wall_s: float = 0.0) -> Outcome:
+        wall_s: float = 0.0, trace: tuple[int, int] | None = None) -> Outcome:
     """Feed ``n`` realistic slow commands through a line damaged at ``percent`` %; every
     ``every`` commands (0: never) print an interim line of what the robot has carried out.
     ``wall_s`` > 0: queue no more commands after that many seconds of wall time (the figures
@@ -164,7 +166,10 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0,
     next_poll = 0.0
     _keep_trying(link.command, c.Logon(), out)
     next_report = every
+    tracer = None if trace is None else Tracer(trace, sent, robot, line, link)
     while len(sent) < n or feeder.pending() or feeder.unsettled:
+        if tracer is not None:
+            tracer.check()
         if every and len(robot.done) >= next_report:
             next_report += every
             print(_interim(out, robot, line.clock.t, time.perf_counter() - t0), flush=True)
@@ -181,6 +186,8 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0,
                 next_poll = line.clock.t + POLL_S
                 link.patience.read(link.pose)
         except LinkFault as fault:
+            if tracer is not None:
+                tracer.log(f"GIVE-UP {fault.reason}: {fault}")
             _gave_up(fault, robot, feeder, link, out)
         except CommandRefused as exc:  # a forged LOGOFF the master has not undone yet
             out.give_ups += 1
@@ -194,6 +201,10 @@ def run(dialect_name: str, percent: float, n: int, seed: int, every: int = 0,
     out.faults = dict(link.stats.faults)
     out.missed_polls = link.patience.missed
     _compare(sent, robot, out)
+    if tracer is not None:
+        tracer.on = True
+        tracer.log(f"lost silently (sent index, command): {out.lost_examples}")
+        tracer.close()
     return out
 
 
@@ -249,6 +260,8 @@ def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
     lost = [sent_keys[i] for i in aligned.lost]
     out.lost_reported = sum(key in reported_keys for key in lost)
     out.lost_silent = len(lost) - out.lost_reported
+    out.lost_examples = [(i, sent[i]) for i in aligned.lost
+                         if sent_keys[i] not in reported_keys][:20]
     for i, j in aligned.altered[:4]:
         out.examples.append(f"{sent[i]} became {robot.done[j]}")
     for cmd in robot.fast:
@@ -368,6 +381,7 @@ def report(o: Outcome) -> str:
     ]
     lines += [f"  e.g. {e}" for e in o.examples]
     lines += [f"  first {k} give-up: {v}" for k, v in sorted(o.give_up_examples.items())]
+    lines += [f"  lost silently: #{i} {cmd}" for i, cmd in o.lost_examples]
     return "\n".join(lines)
 
 
@@ -383,11 +397,16 @@ def main() -> None:
     parser.add_argument("--wall-s", type=float, default=0.0,
                         help="queue no more commands after this many wall seconds per case "
                              "(0: never); the figures cover what was queued")
+    parser.add_argument("--trace", default="",
+                        help="FROM:TO: trace bytes and events to stderr while FROM..TO "
+                             "commands are queued")
     args = parser.parse_args()
+    trace = tuple(int(v) for v in args.trace.split(":")) if args.trace else None
     cases = [(d, float(p)) for p in args.percent.split(",") for d in args.dialects.split(",")]
     print(f"{args.commands:,} slow commands per case, 9600 baud, seed {args.seed}")
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(run, d, p, args.commands, args.seed, args.every, args.wall_s)
+        futures = [pool.submit(run, d, p, args.commands, args.seed, args.every, args.wall_s,
+                               trace)  # type: ignore[arg-type]
                    for d, p in cases]
         for future in futures:
             print(report(future.result()), flush=True)
