@@ -80,6 +80,18 @@ class Trusted:
     count0: int
 
 
+@dataclass(frozen=True, slots=True)
+class Returned:
+    """A delivery taken on trust that the count refuted, and whose resend failed: the
+    commands (the feeder sends them again, before anything else), the count before them,
+    and ``unknown``: how many of them may have arrived after all (the resend's fate is open:
+    the count settles it), else 0."""
+
+    cmds: list[Command]
+    count0: int
+    unknown: int
+
+
 @dataclass
 class Ledger:
     """What the master knows of the robot's accepted count (one per link); ``since_idle``:
@@ -88,7 +100,8 @@ class Ledger:
     could not be read after it): the count may be ``expected`` or that much more until the
     feeder settles it (:meth:`protocol.feeder.Feeder.settle`); ``in_doubt``: commands of the
     delivery being settled now (they may be in the FIFO already); ``course``: where the
-    delivered work leaves the robot (``paper``: checked when it rests)."""
+    delivered work leaves the robot (``paper``: checked when it rests); ``returned``: a
+    refuted delivery the link could not send again, for the feeder to take back."""
 
     known: RobotStatus | None = None
     expected: int | None = None
@@ -100,6 +113,7 @@ class Ledger:
 
     cancel_in_doubt: bool = False
     course: Course = field(default_factory=Course)
+    returned: Returned | None = None
 
     def suspect_cancel(self) -> bool:
         """Line noise may have reached the robot as CANCEL: True when work is at risk for
@@ -385,7 +399,13 @@ def reconcile(line: Line) -> None:
         ledger.trusted = None
         ledger.expected = trusted.count0
         ledger.known = state
-        _send(line, trusted.request, trusted.n, trusted.count0, state)
+        cmds = ledger.course.retract(trusted.n)  # the robot never had them: a rest check
+        try:  # while they go again must not look for them
+            _send(line, trusted.request, trusted.n, trusted.count0, state)
+        except LinkFault:
+            ledger.returned = Returned(cmds, trusted.count0, ledger.unknown)
+            raise
+        ledger.course.delivered(cmds)
         return
     raise LinkFault("count", line.url,
                     f"the accepted count is {state.count}, expected {ledger.expected}: a "

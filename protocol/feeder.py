@@ -75,6 +75,7 @@ class Feeder:
         """Find out, from the accepted count, whether a batch of unknown fate arrived; False
         while it stays unknown (the count read failed: a missed poll, tried again next
         step, :mod:`protocol.patience`)."""
+        self._take_back()
         k = self._unverified
         if not k:
             return True
@@ -97,6 +98,20 @@ class Feeder:
             self.link.ledger.expected = self._count0
         self._unverified = 0
         self.link.ledger.unknown = 0
+        return True
+
+    def _take_back(self) -> bool:
+        """A delivery the link took on trust, the count refuted and its resend failed
+        (``Ledger.returned``): its commands go back to the front of the outbox, their fate
+        left for the count to settle when the resend's is open. True if there was one."""
+        back = self.link.ledger.returned
+        if back is None:
+            return False
+        self.link.ledger.returned = None
+        self.outbox.extendleft(reversed(back.cmds))
+        if back.unknown:
+            self._unverified = len(back.cmds)
+            self._count0 = back.count0
         return True
 
     def _room(self, refresh: bool) -> tuple[int, int]:
@@ -140,6 +155,10 @@ class Feeder:
         except LinkFault as fault:
             if fault.reason in FATAL_REASONS:
                 raise
+            if self._take_back():  # settling an earlier delivery failed: this batch
+                if fault.reason in REPORTED_REASONS:  # never went out
+                    raise
+                return 0
             self._unverified = k  # its fate is open: the count settles it before a resend
             self._count0 = count0
             if fault.reason in REPORTED_REASONS:

@@ -369,7 +369,7 @@ class MasterLink:
         ledger = self.ledger
         if (self.dialect.forgeable and not self._repairing and not ledger.unknown
                 and not ledger.mismatch and reply.status >> 8 == ledger.expected):
-            check_rest(ledger.course, reply, lambda: self._pose_reply(reply.code), self.url)
+            check_rest(ledger.course, reply, self._pose_reply, self.url)
 
     def state(self) -> RobotStatus:
         """The status word (and room, where the dialect tells it), read until it can be

@@ -277,3 +277,48 @@ def test_a_robot_in_error_is_not_checked_and_its_work_is_forgotten() -> None:
     idle = PoseReply("N", 0, 0, 0, int(Status.LOGON | Status.IDLE) | 4 << 8)
     check_rest(course, idle, lambda: idle, "memory://robot")  # no rest known: unchecked
     assert course.rest == (0.0, 0.0, 0.0)
+
+
+def test_a_cancel_that_leaves_the_robot_beyond_its_last_path_s_end_is_found_by_its_frame(
+        ) -> None:
+    # seen at 5 % (seed 1, 515,040 s of line time): a forged CANCEL, its echo lost, emptied
+    # two GOs; the robot stood beyond the end of the last one already, so "not short of
+    # it" held. Its path frame tells: GET and GGET at the rest put it in the frame of the
+    # path it last had, not the last GO's.
+    robot, line, link = busy_robot()
+    robot.work_polls = 1
+    link.deliver([c.Stop(200.0, 100.0, math.radians(10.0))])
+    line.sleep(0.1)
+    link.pose()  # a rest in a path frame it tells: from now on it is held to them
+    assert link.ledger.course.frames_told
+    robot.work_polls = 100
+    cmds = [c.Go(1000.0, 2000.0, math.radians(90.0), 1500.0), c.Go(3000.0, 0.0, 0.0, -3500.0)]
+    link.deliver(cmds)
+    forged_cancel_before_the_next_gget(line, Edit("to_master", at=0, action="drop"))
+    with pytest.raises(LinkFault, match=re.escape(
+            "the robot rests in a path frame 2802 mm and 10.0 deg from the one its last path "
+            "sets, not where the 2 commands (GO, GO) delivered since it was last at rest "
+            "end")):
+        link.pose()
+    assert robot.cancelled == cmds and robot.done == [c.Stop(200.0, 100.0, math.radians(10.0))]
+
+
+def test_after_the_master_s_own_cancel_the_frame_is_learned_at_rest_and_a_gorel_checked(
+        ) -> None:
+    # the master's CANCEL leaves the robot's path frame unknown to it; the next rest's GET
+    # and GGET teach it, so a GOREL after it can be checked (it used to go unchecked)
+    robot, line, link = busy_robot()
+    robot.work_polls = 1
+    link.deliver([c.Go(500.0, -300.0, math.radians(30.0), 800.0)])
+    line.sleep(0.1)
+    link.pose()
+    link.command(c.Cancel())  # the status read that confirms it is at rest: learned there
+    frame = link.ledger.course.frame
+    assert frame is not None and frame[:2] == pytest.approx((500.0, -300.0), abs=3.0)
+    robot.work_polls = 100
+    link.deliver([c.GoRel(0.0, 0.0, math.radians(90.0), 600.0)])
+    forged_cancel_before_the_next_gget(line, Edit("to_master", at=0, action="drop"))
+    with pytest.raises(LinkFault, match=re.escape(
+            "1 command (GOREL) delivered since it was last at rest end")):
+        link.pose()
+    assert robot.cancelled == [c.GoRel(0.0, 0.0, math.radians(90.0), 600.0)]
