@@ -130,7 +130,9 @@ class Course:
     (after the last path, if any); ``pending``: the commands delivered since that rest;
     ``frames_told``: the robot's GET and GGET at a rest once told a path frame the master
     expected, other than the reference frame (a robot that answers GET in the reference
-    frame, as some DESIGN.md robots may, is never held to its path frames)."""
+    frame, as some DESIGN.md robots may, is never held to its path frames); ``doubt``: a
+    'C' was seen that may have been the robot's echo of a CANCEL line noise forged, left to
+    the next rest to settle (:meth:`can_settle_cancel`)."""
 
     slack: Slack = field(default_factory=Slack)
     frame: Pose | None = None
@@ -141,6 +143,7 @@ class Course:
     turn_rad: float = 0.0
     pending: list[Command] = field(default_factory=list)
     frames_told: bool = False
+    doubt: bool = False
     _before: tuple[Pose | None, tuple[float, float], float, bool, float, int] | None = None
 
     def delivered(self, cmds: Sequence[Command]) -> None:
@@ -172,9 +175,25 @@ class Course:
         del self.pending[kept:]
         return taken
 
+    def can_settle_cancel(self, unsettled: Sequence[Command] | None = None) -> bool:
+        """Would the next rest tell whatever a CANCEL forged now emptied? A CANCEL empties
+        the FIFO, so it loses a tail of the pending work: every tail holds the last command,
+        so when that is a path whose frame is known and which the robot is held to (it tells
+        its path frames), the robot rests in another frame or short of that path's end.
+        ``unsettled``: a delivery whose arrival the count has yet to settle (empty: not
+        known), which must end in a path too, the pending work in one or be empty."""
+        paths = (c.Go, c.GoRel, c.Stop)
+        if not (self.frames_told and self.frame is not None and not _beyond_wire(self.frame)):
+            return False
+        if unsettled is None:
+            return bool(self.pending) and isinstance(self.pending[-1], paths)
+        return (bool(unsettled) and isinstance(unsettled[-1], paths)
+                and (not self.pending or isinstance(self.pending[-1], paths)))
+
     def moved(self) -> None:
         """The robot's pose was set or moved by hand (SET, GSET, a manual move): no rest is
         known, and work delivered before cannot be checked."""
+        self.doubt = False
         self.rest = None
         self.pending.clear()
         self.path = False
@@ -228,10 +247,14 @@ class Course:
             return None
         return why
 
-    def commanded(self, cmd: Command) -> None:
-        """The master sent the fast command ``cmd``: CANCEL loses the path frame, SET, GSET
-        and manual moves the rest (:data:`FAST_EFFECTS`)."""
+    def commanded(self, cmd: Command, url: str) -> None:
+        """The master sends the fast command ``cmd``: CANCEL loses the path frame, SET, GSET
+        and manual moves the rest (:data:`FAST_EFFECTS`). Before a SET, GSET or manual move
+        ends a CANCEL in doubt unsettled, it is reported: ``LinkFault("noise")``."""
         effect = FAST_EFFECTS.get(type(cmd))
+        if effect is not None and self.doubt and effect is not Course.lost:
+            self.lost()
+            raise unsettled_cancel(url)
         if effect is not None:
             effect(self)
 
@@ -244,6 +267,7 @@ class Course:
         self.path = False
         self.turn_rad = 0.0
         self._before = None
+        self.doubt = False
         if (self.frame is None and self.frames_told and pose is not None
                 and path_pose is not None):
             self.frame = frame_of(pose, path_pose)
@@ -305,6 +329,13 @@ def rest_poses(course: Course, reply: PoseReply, read: Read
     return wire_pose(ref), wire_pose(path)
 
 
+def unsettled_cancel(url: str) -> LinkFault:
+    """The report of a CANCEL in doubt that cannot be settled at a rest."""
+    return LinkFault("noise", url, "line noise may have reached the robot as CANCEL, and "
+                     "what its queued commands did cannot be checked now. The paper dialect "
+                     "cannot prevent this on a noisy line: use --dialect checked on both ends")
+
+
 def check_rest(course: Course, reply: PoseReply, read: Read, url: str) -> None:
     """A status word with a pose arrived, the accepted count as expected (the caller sees to
     that): if it says the robot rests, check that it rests where the work delivered since
@@ -314,7 +345,10 @@ def check_rest(course: Course, reply: PoseReply, read: Read, url: str) -> None:
     next status word."""
     for attempt in range(2):
         if reply.status & Status.ERROR:  # it may have given up its motion (a bump): the
-            course.moved()  # person acknowledges that; what it did before is unchecked
+            doubt = course.doubt  # person acknowledges that; what it did before is
+            course.moved()  # unchecked, and a CANCEL in doubt is reported
+            if doubt:
+                raise unsettled_cancel(url)
             return
         if not reply.status & Status.IDLE:
             return

@@ -98,7 +98,9 @@ class Ledger:
     commands delivered since a status word last said IDLE (work a CANCEL would lose);
     ``unknown``: commands of a delivery whose fate the link could not find out (the count
     could not be read after it): the count may be ``expected`` or that much more until the
-    feeder settles it (:meth:`protocol.feeder.Feeder.settle`); ``in_doubt``: commands of the
+    feeder settles it (:meth:`protocol.feeder.Feeder.settle`), ``unknown_cmds`` those
+    commands when the feeder has told them (``sending``: those of the delivery under way);
+    ``in_doubt``: commands of the
     delivery being settled now (they may be in the FIFO already); ``course``: where the
     delivered work leaves the robot (``paper``: checked when it rests); ``returned``: a
     refuted delivery the link could not send again, for the feeder to take back."""
@@ -112,15 +114,26 @@ class Ledger:
     in_doubt: int = 0
 
     cancel_in_doubt: bool = False
+    delivering: bool = False
+    unknown_cmds: list[Command] = field(default_factory=list)
+    sending: list[Command] = field(default_factory=list)
     course: Course = field(default_factory=Course)
     returned: Returned | None = None
 
     def suspect_cancel(self) -> bool:
         """Line noise may have reached the robot as CANCEL: True when work is at risk for
         sure (report it now). With only the delivery being settled at risk, its count read
-        decides: ``cancel_in_doubt`` is set and the delivery reports it if it arrived."""
-        if self.since_idle or self.unknown:
+        decides: ``cancel_in_doubt`` is set and the delivery reports it if it arrived. When
+        the rest check can tell whatever such a CANCEL would have emptied (outside a
+        delivery), it decides at the next rest instead (``Course.doubt``: nothing is
+        delivered until then)."""
+        course = self.course
+        if (self.unknown and not course.can_settle_cancel(self.unknown_cmds)) or (
+                self.since_idle and (self.delivering or not course.can_settle_cancel())):
             return True
+        if self.since_idle or self.unknown:
+            course.doubt = True
+            return False
         if self.in_doubt:
             self.cancel_in_doubt = True
         return False
@@ -222,8 +235,13 @@ def deliver(line: Line, cmds: Sequence[Command]) -> RobotStatus:
     second CAN), LinkFault after ``attempts`` failures or when the count moved by neither 0
     nor n."""
     ledger = line.ledger
+    if ledger.course.doubt:  # a CANCEL the next rest was to settle: settle it now (the
+        line.state()  # status read checks the rest), else report it before more goes
+        if ledger.course.doubt:
+            raise forged_cancel(line.url, ledger.at_risk())
     request = packet_for(cmds, line.dialect)
     n = len(cmds)
+    ledger.sending = list(cmds)
     what = mnemonic(request)
     base = ledger.known if ledger.expected is not None and ledger.known else line.state()
     count0 = ledger.expected if ledger.expected is not None else base.count
@@ -239,10 +257,12 @@ def _send(line: Line, request: Params | Run, n: int, count0: int,
     """Deliver ``request`` (n commands; the count was ``count0`` before). While a try whose
     parameters went out is being settled, its commands count as work a forged CANCEL could
     take (``Ledger.in_doubt``); a try that failed at the echo cannot be in the FIFO."""
+    line.ledger.delivering = True
     try:
         return _send_once(line, request, n, count0, base)
     finally:
         line.ledger.in_doubt = 0
+        line.ledger.delivering = False
 
 
 def _send_once(line: Line, request: Params | Run, n: int, count0: int,
@@ -325,9 +345,11 @@ def _count_after(line: Line, n: int, count0: int) -> RobotStatus:
             after = line.state()
         except LinkFault:
             ledger.unknown = n  # it may have arrived: only the count can tell, later
-            if ledger.cancel_in_doubt:  # and a CANCEL may have emptied it: say so now
-                ledger.cancel_in_doubt = False
-                raise forged_cancel(line.url, n) from None
+            if ledger.cancel_in_doubt:  # and a CANCEL may have emptied it: say so now,
+                ledger.cancel_in_doubt = False  # unless the rest after can tell
+                if not ledger.course.can_settle_cancel(ledger.sending):
+                    raise forged_cancel(line.url, n) from None
+                ledger.course.doubt = True
             raise
         if (after.count - count0) % 256 in (0, n):
             break
@@ -400,7 +422,10 @@ def reconcile(line: Line) -> None:
         ledger.expected = trusted.count0
         ledger.known = state
         cmds = ledger.course.retract(trusted.n)  # the robot never had them: a rest check
-        try:  # while they go again must not look for them
+        if ledger.course.doubt:  # while they go again must not look for them; and they
+            ledger.returned = Returned(cmds, trusted.count0, 0)  # must not go before a
+            raise forged_cancel(line.url, ledger.at_risk())  # CANCEL in doubt is settled
+        try:
             _send(line, trusted.request, trusted.n, trusted.count0, state)
         except LinkFault:
             ledger.returned = Returned(cmds, trusted.count0, ledger.unknown)

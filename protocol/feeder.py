@@ -98,6 +98,7 @@ class Feeder:
             self.link.ledger.expected = self._count0
         self._unverified = 0
         self.link.ledger.unknown = 0
+        self.link.ledger.unknown_cmds = []
         return True
 
     def _take_back(self) -> bool:
@@ -112,6 +113,7 @@ class Feeder:
         if back.unknown:
             self._unverified = len(back.cmds)
             self._count0 = back.count0
+            self.link.ledger.unknown_cmds = list(back.cmds)
         return True
 
     def _room(self, refresh: bool) -> tuple[int, int]:
@@ -138,6 +140,10 @@ class Feeder:
         robot.errors.CommandRefused when the robot refuses (e.g. not logged on)."""
         if not self.settle() or not self.outbox or self.link.now() < self._retry_at:
             return 0
+        if self.link.ledger.course.doubt:  # a CANCEL in doubt: nothing goes before the
+            self.link.patience.read(self.link.state)  # rest settles it (the status read
+            if self.link.ledger.course.doubt:  # checks it when the robot rests)
+                return 0
         room, count0 = self._room(refresh)
         k = min(len(self.outbox), room, self.batch)
         if k == 0:
@@ -161,6 +167,7 @@ class Feeder:
                 return 0
             self._unverified = k  # its fate is open: the count settles it before a resend
             self._count0 = count0
+            self.link.ledger.unknown_cmds = batch
             if fault.reason in REPORTED_REASONS:
                 raise
             self._failures = self._failures + 1 if self.batch == 1 else 0
@@ -181,4 +188,5 @@ class Feeder:
         self.outbox.clear()
         self._unverified = 0
         self.link.ledger.unknown = 0
+        self.link.ledger.unknown_cmds = []
         self._stale = True

@@ -322,3 +322,30 @@ def test_after_the_master_s_own_cancel_the_frame_is_learned_at_rest_and_a_gorel_
             "1 command (GOREL) delivered since it was last at rest end")):
         link.pose()
     assert robot.cancelled == [c.GoRel(0.0, 0.0, math.radians(90.0), 600.0)]
+
+
+def test_a_cancel_whose_echo_became_auto_leaving_the_robot_beyond_the_last_go_is_found(
+        ) -> None:
+    # traced at 5 % (seed 1, 515,039.6 s of line time, commands 749,829-31), byte for byte:
+    # a RUN of GOREL, GO, GO was ACKed cleanly; a garbage 'C' came in front of the next
+    # GGET; the robot, which had carried out the GOREL, emptied the two GOs and echoed
+    # `43 4E`; the line flipped the 'C' to 'A' (AUTO: a mode the master just puts back).
+    # Where the GOREL ends lies beyond the last GO's exit, so "not short of it" held and
+    # the two GOs were lost without a word. The robot's path frame is the GOREL's.
+    robot, line, link = busy_robot()
+    robot.work_polls = 1
+    link.deliver([c.Stop(-2974.0, -4864.0, math.radians(-177.9))])
+    line.sleep(0.1)
+    link.pose()
+    cmds = [c.GoRel(1224.0, -2952.0, math.radians(-68.7), -754.0),
+            c.Go(1831.0, 926.0, math.radians(-136.6), 2169.0),
+            c.Go(4517.0, -3169.0, math.radians(109.3), 2341.0)]
+    link.deliver(cmds)
+    to_master = line.carried("to_master")
+    line.script(Edit("to_robot", at=line.carried("to_robot"), action="insert", value=CANCEL),
+                Edit("to_master", at=to_master, action="flip", value=1))  # 'C' -> 'A'
+    with pytest.raises(LinkFault, match=re.escape(
+            "from the one its last path sets, not where the 3 commands (GOREL, GO, GO) "
+            "delivered since it was last at rest end")):
+        link.pose()
+    assert robot.cancelled == cmds[1:] and robot.done[1:] == cmds[:1]
