@@ -28,6 +28,7 @@ Run:  python benchmarks/bench_wire_noise.py [--commands 1000000] [--jobs 2] [--e
 from __future__ import annotations
 
 import argparse
+import bisect
 import math
 import sys
 import time
@@ -86,6 +87,9 @@ def realistic(rng: np.random.Generator) -> c.Command:
     return c.Velocity(float(rng.integers(200, 1001)))
 
 
+ALTERED_WITHIN_S = 120.0
+"""A rest check's report counts as one of an altered command when the robot carried out a
+command altered this long before it at most (line time)."""
 REPORTED_WITHIN_S = 2.0
 """A CANCEL's losses count as reported when the master reported a forged CANCEL this soon
 after it (line time): the master finds it at its next exchanges."""
@@ -99,6 +103,13 @@ class CancelLog(FifoRobot):
         super().__init__(**kwargs)
         self.clock = clock
         self.cancels: list[tuple[float, list[c.Command]]] = []
+        self.done_at: list[float] = []
+
+    def tick(self) -> None:
+        done = len(self.done)
+        super().tick()
+        if len(self.done) > done:
+            self.done_at.append(self.clock())
 
     def _fast(self, cmd: c.Command) -> None:
         if isinstance(cmd, c.Cancel) and self.fifo:
@@ -124,6 +135,10 @@ class Outcome:
     give_up_reasons: Counter[str] = field(default_factory=Counter)
     missed_polls: int = 0
     noise_reports: list[float] = field(default_factory=list)
+    noise_kinds: list[str] = field(default_factory=list)
+    false_alarms: int = 0
+    false_kinds: Counter[str] = field(default_factory=Counter)
+    rest_altered: int = 0
     forged: Counter[str] = field(default_factory=Counter)
     faults: dict[str, int] = field(default_factory=dict)
     examples: list[str] = field(default_factory=list)
@@ -236,6 +251,7 @@ def _gave_up(fault: LinkFault, robot: FifoRobot, feeder: Feeder, link: MasterLin
     out.give_up_examples.setdefault(fault.reason, f"{fault!s} (at {link.now():.1f} s)")
     if fault.reason == "noise":  # reported: what the CANCEL emptied is not sent again
         out.noise_reports.append(link.now())
+        out.noise_kinds.append("rest" if "the robot rests" in str(fault) else "C seen")
     if fault.reason in ("count", "noise"):  # the session starts again from what it reads
         link.ledger.expected = None
         link.ledger.trusted = None
@@ -258,6 +274,16 @@ def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
     reported_keys = {to_packet(cmd) for when, cmds in robot.cancels for cmd in cmds
                      if id(cmd) in reported}
     lost = [sent_keys[i] for i in aligned.lost]
+    altered_at = sorted(robot.done_at[j] for _, j in aligned.altered)
+    for t, kind in zip(out.noise_reports, out.noise_kinds, strict=True):
+        if any(t - REPORTED_WITHIN_S <= when <= t for when, _ in robot.cancels):
+            continue
+        k = bisect.bisect_right(altered_at, t)
+        if kind == "rest" and k and altered_at[k - 1] >= t - ALTERED_WITHIN_S:
+            out.rest_altered += 1
+        else:
+            out.false_alarms += 1
+            out.false_kinds[kind] += 1
     out.lost_reported = sum(key in reported_keys for key in lost)
     out.lost_silent = len(lost) - out.lost_reported
     out.lost_examples = [(i, sent[i]) for i in aligned.lost
@@ -376,8 +402,11 @@ def report(o: Outcome) -> str:
         f"  give-ups {o.give_ups} ({o.per_hour(o.give_ups):.1f} per hour): {reasons}; "
         f"missed status polls ridden out {o.missed_polls} "
         f"({o.per_hour(o.missed_polls):.1f} per hour)",
-        f"  A commands the robot took from noise: {forged}; forged CANCELs reported "
-        f"{len(o.noise_reports)}",
+        f"  A commands the robot took from noise: {forged}; noise reports "
+        f"{len(o.noise_reports)}: {len(o.noise_reports) - o.false_alarms - o.rest_altered} "
+        f"with a CANCEL that emptied work, {o.rest_altered} of a rest check with a command "
+        f"carried out altered, {o.false_alarms} false alarms (neither; "
+        + (", ".join(f"{k} {v}" for k, v in sorted(o.false_kinds.items())) or "none") + ")",
     ]
     lines += [f"  e.g. {e}" for e in o.examples]
     lines += [f"  first {k} give-up: {v}" for k, v in sorted(o.give_up_examples.items())]
