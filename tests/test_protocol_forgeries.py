@@ -200,7 +200,9 @@ def test_the_master_s_own_cancel_and_set_are_no_alarm() -> None:
 
 def test_a_long_program_on_a_clean_line_with_the_paper_profile_raises_no_alarm() -> None:
     # the executive with the paper profile's errors, over a clean line, fed as a session
-    # feeds it (batches while it drives, rests between): every rest passes the check
+    # feeds it (batches while it drives, rests between), with the master's own CANCEL now
+    # and then (its path frame is learned again at the next rest, GORELs after it checked):
+    # every rest passes the check, its path frame held to the last path's
     from protocol.emulator import Emulator
     from robot.profile import load_profile
     from robot.sim import SimRobot
@@ -211,14 +213,22 @@ def test_a_long_program_on_a_clean_line_with_the_paper_profile_raises_no_alarm()
     link = master(line, PAPER)
     link.command(c.Logon())
     feeder = Feeder(link, max_batch=4)
-    rests = 0
-    for _ in range(12):
+    rests = cancels = 0
+    for k in range(14):
         feeder.outbox.extend(realistic_path(rng) for _ in range(int(rng.integers(2, 6))))
+        if k % 5 == 4:  # cut it short while it drives
+            feeder.step(refresh=True)
+            line.sleep(0.5)
+            link.command(c.Cancel())
+            feeder.discard()
+            cancels += 1
         while feeder.pending() or not link.pose().status_word & Status.IDLE:
             feeder.step(refresh=True)
             line.sleep(0.1)
         rests += 1
-    assert rests == 12 and link.ledger.course.pending == []
+    course = link.ledger.course
+    assert rests == 14 and cancels == 2 and course.pending == [] and course.frames_told
+    assert course.frame is not None  # learned again after the last CANCEL
     assert len(emulator.sim.executive.fifo) == 0  # type: ignore[attr-defined]
 
 
