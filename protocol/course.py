@@ -37,13 +37,13 @@ from robot import commands as c
 from robot.commands import Command
 from robot.frames import Pose, compose, to_frame, wrap_angle
 from robot.status import Status
-from robot.units import rad_to_deg, wire_to_rad
+from robot.units import deg_to_rad, rad_to_deg, wire_to_rad
 
 WIRE_LIMIT_MM = 32767.0
 """A pose coordinate at or beyond this cannot be told on the wire (int16 mm)."""
 ROUNDING_MM = math.sqrt(0.5)
 """Most a wire pose's position is off the robot's (x and y each rounded to whole mm)."""
-ROUNDING_RAD = math.radians(0.05)
+ROUNDING_RAD = deg_to_rad(0.05)
 """Most a wire pose's heading is off the robot's (rounded to 0.1 degree)."""
 
 
@@ -107,7 +107,7 @@ def off_frame(ref: Pose, path: Pose, frame: Pose, err: tuple[float, float],
     off_mm = math.hypot(x - path[0], y - path[1])
     off_rad = abs(wrap_angle(theta - path[2]))
     if (off_mm > slack.frame_mm + err_mm + reach_mm * err_rad
-            or off_rad > math.radians(slack.frame_deg) + err_rad):
+            or off_rad > deg_to_rad(slack.frame_deg) + err_rad):
         return (f"in a path frame {off_mm:.0f} mm and {rad_to_deg(off_rad):.1f} deg from the "
                 "one its last path sets, not")
     return None

@@ -437,7 +437,7 @@ class MasterLink:
             return None
         if isinstance(cmd, c.Get | c.GGet):
             return self.pose("path" if isinstance(cmd, c.Get) else "reference")
-        self.ledger.course.commanded(cmd)
+        self.ledger.course.commanded(cmd, self.url)
         request = to_packet(cmd)
         if isinstance(request, Simple):
             self._simple(request)
