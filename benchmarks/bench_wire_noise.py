@@ -20,9 +20,12 @@ What the robot carried out is aligned with what was sent by content and order (r
 commands do not repeat), so that lost, doubled and altered are counted exactly over the whole
 run; lost commands are split into those the master reported (a forged CANCEL it told the
 session of: the robot's log of what each CANCEL emptied, reported within ``REPORTED_WITHIN_S``
-of line time) and those lost silently.
+of line time) and those lost silently. Noise reports are split into those with a CANCEL
+that emptied work, those of a rest check with a command carried out altered (within
+``ALTERED_WITHIN_S``), and false alarms (neither).
 
 Run:  python benchmarks/bench_wire_noise.py [--commands 1000000] [--jobs 2] [--every 50000]
+      [--trace FROM:TO]   (benchmarks/wire_trace.py: bytes and events of a stretch, stderr)
 """
 
 from __future__ import annotations
