@@ -295,8 +295,10 @@ def _send_once(line: Line, request: Params | Run, n: int, count0: int,
                 stats.lost_acks += 1
             stats.delivered += n
             ledger.delivered(count0, n, after)
-            if cancelled:  # it arrived, and the CANCEL came after it
-                raise forged_cancel(line.url, n)
+            if cancelled:  # it arrived, and the CANCEL came after it: the next rest
+                if not ledger.course.can_settle_cancel(ledger.sending):  # settles it
+                    raise forged_cancel(line.url, n)  # where it can tell, else say so now
+                ledger.course.doubt = True
             return after
         if delta != 0:
             raise LinkFault("count", line.url,
@@ -425,6 +427,7 @@ def reconcile(line: Line) -> None:
         if ledger.course.doubt:  # while they go again must not look for them; and they
             ledger.returned = Returned(cmds, trusted.count0, 0)  # must not go before a
             raise forged_cancel(line.url, ledger.at_risk())  # CANCEL in doubt is settled
+        ledger.sending = cmds
         try:
             _send(line, trusted.request, trusted.n, trusted.count0, state)
         except LinkFault:

@@ -11,6 +11,8 @@ import re
 
 import pytest
 
+from protocol import codec
+from protocol.delivery import packet_for
 from protocol.dialect import PAPER
 from protocol.errors import LinkFault
 from protocol.faults import Edit, FaultRates
@@ -89,3 +91,25 @@ def test_a_gset_before_the_rest_settles_a_cancel_in_doubt_reports_it() -> None:
     with pytest.raises(LinkFault, match="what its queued commands did cannot be checked"):
         link.command(c.GSetPose(0.0, 0.0, 0.0))
     assert not link.ledger.course.doubt and robot.cancelled == []
+
+
+def test_a_cancel_forged_into_the_count_read_of_a_run_ending_in_a_path_is_found_at_rest(
+        ) -> None:
+    # the RUN's ACK arrives as no reply byte and the GET that settles it gets a garbage 'C'
+    # in front: the RUN did arrive and the robot emptied it. With a GO last, the rest tells
+    # (it used to be reported at once, false alarm or not); nothing more goes until then
+    robot, line, link = held_to_its_frames()
+    cmds = [c.Velocity(300.0), c.Spin(math.radians(5.7)), c.Go(1000.0, 2000.0,
+                                                               math.radians(90.0), 1500.0)]
+    payload = codec.MasterEnd(PAPER).payload(packet_for(cmds, PAPER))
+    line.script(Edit("to_master", at=line.carried("to_master") + 1, action="replace",
+                     value=0x16),  # ACK with a bit flipped: no reply byte at all
+                Edit("to_robot", at=line.carried("to_robot") + 1 + len(payload),
+                     action="insert", value=CANCEL))
+    link.deliver(cmds)
+    assert robot.accepted == 1 + 3 and link.ledger.course.doubt
+    with pytest.raises(LinkFault, match=re.escape(
+            "the robot rests 3400 mm before the end of its last path, short of where the 3 "
+            "commands (VELOCITY, SPIN, GO) delivered")):
+        link.pose()
+    assert robot.cancelled == cmds
