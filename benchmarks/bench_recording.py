@@ -1,7 +1,7 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
     python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
-    python benchmarks/bench_recording.py send [--laps 100] [--repeats 7] [--batch-rows 65536]
+    python benchmarks/bench_recording.py send [--laps 100] [--repeats 7] [--batch-rows 65536[,...]]
     python benchmarks/bench_recording.py run [--repeats 3] [--workbench PATH]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
     python benchmarks/bench_recording.py trial [--n 10000] [--workbench PATH]
@@ -17,7 +17,9 @@ one importable here: run this file with another checkout's Python to measure tha
 send: the recorder's send path alone, with nothing ticking beside it: the square's
 telemetry (``--laps`` laps) handed to a recorder's ``RobotStreams`` ``--batch-rows`` rows at a
 time, each batch sent to a file; the CPU time of the thread in it per row, and the part of it
-in rerun's ``send_columns``.
+in rerun's ``send_columns`` and ``log``. Given several sizes (``--batch-rows
+1024,4096,16384,65536``, interleaved), also the fixed cost of a batch and the cost of a row,
+fitted to them.
 
 run: ``workbench run benchmarks/long_square.rob --profile ideal`` (the square 100 times) as
 a user runs it, a child process each, with and without ``--save``, interleaved, best of
@@ -107,9 +109,13 @@ def overhead(laps: int, repeats: int) -> None:
         in_rerun.append(0.0)
         rec.spent = spent
 
+    tails: list[dict[str, float]] = []  # per recorded run: the wall time from the last tick
+    # to the file closed, and its parts
+
     def run(save: Path | None, telemetry: bool) -> tuple[float, float, float, float]:
         s: Any = session(telemetry)
         recorder = SessionRecorder.open(save=save) if save else None
+        tail: dict[str, float] = {}
         if recorder:
             timing_rerun(recorder.rec)
             recorder.attach(s)
@@ -118,8 +124,12 @@ def overhead(laps: int, repeats: int) -> None:
             s.execute(stream)
         finally:
             if recorder:
+                tail["last_tick"] = time.perf_counter()
+                _timing_close(recorder, tail)
                 recorder.close()
+                tail["closed"] = time.perf_counter()
                 in_rerun[-1] = recorder.rec.spent[0]
+                tails.append(tail)
         return (s.now_s, time.perf_counter() - t0, time.process_time() - c0,
                 time.thread_time() - m0)
 
@@ -166,15 +176,56 @@ def overhead(laps: int, repeats: int) -> None:
     for label, seconds in parts.items():
         print(f"    {label:54s} {seconds:6.3f} s  {seconds / ticks * 1e6:5.2f} us a tick  "
               f"{seconds / main['alone']:5.1%} of alone")
+    _print_tail(tails[1:])  # not the warm-up's
+
+
+def _timing_close(recorder: Any, tail: dict[str, float]) -> None:
+    """Note when close's parts end: the last batch sent (the session's thread), rerun's
+    threads done with what was sent (``rec.flush``), the sinks closed (``disconnect``),
+    the file made durable and renamed (``commit``)."""
+    def noted(obj: Any, name: str, key: str) -> None:
+        call = getattr(obj, name)
+
+        def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
+            tail.setdefault(key + "_from", time.perf_counter())
+            try:
+                return _call(*args, **kwargs)
+            finally:
+                tail[key] = time.perf_counter()
+
+        setattr(obj, name, timed)
+    noted(recorder.rec, "flush", "rerun_flush")
+    noted(recorder.rec, "disconnect", "disconnect")
+    if recorder.file is not None:
+        noted(recorder.file, "commit", "commit")
+
+
+def _print_tail(measured: list[dict[str, float]]) -> None:
+    """The wall time from a recorded session's last tick to its file closed and in place,
+    and its parts (:func:`_timing_close`), medians over the runs."""
+
+    def median_ms(start: str, end: str) -> float:
+        spans = sorted(t[end] - t[start] for t in measured)
+        return spans[len(spans) // 2] * 1e3
+
+    print(f"  the tail at close, median of {len(measured)}: {median_ms('last_tick', 'closed'):.1f}"
+          f" ms from the last tick to the file closed and in place; of it")
+    steps = (("last_tick", "rerun_flush_from", "the last batch sent (the session's thread)"),
+             ("rerun_flush_from", "rerun_flush", "waiting for rerun's threads (rec.flush)"),
+             ("rerun_flush", "disconnect", "closing the sinks (rec.disconnect: the footer)"),
+             ("disconnect", "closed", "making the file durable and renaming it (commit)"))
+    for start, end, label in steps:
+        print(f"    {label:54s} {median_ms(start, end):6.1f} ms")
 
 
 # ---------------------------------------------------------------------- send
 
 
-def send_path(laps: int, repeats: int, batch_rows: int) -> None:
+def send_path(laps: int, repeats: int, sizes: list[int]) -> None:
     """The recorder's send path alone (no session ticking beside it): the square's telemetry
-    handed to a ``RobotStreams`` ``batch_rows`` rows at a time, each batch sent to a file;
-    the session thread's CPU time in it, and in rerun's calls."""
+    handed to a ``RobotStreams`` each of ``sizes`` rows at a time, each batch sent to a file;
+    the session thread's CPU time in it, and in rerun's calls. With several sizes, the fixed
+    cost of a batch and the cost of a row fitted to them (least squares)."""
     import math
 
     from robot import commands as c
@@ -201,19 +252,22 @@ def send_path(laps: int, repeats: int, batch_rows: int) -> None:
         def body(self) -> Any:
             return source.body()
 
-    def one(path: Path) -> tuple[float, float]:
+    def one(path: Path, batch_rows: int) -> tuple[float, float, int]:
         recorder = SessionRecorder.open(save=path)
-        spent = [0.0]
-        send = recorder.rec.send_columns
+        spent = [0.0, 0.0]
+        rec = recorder.rec
+        for name in ("send_columns", "log"):
+            call = getattr(rec, name)
 
-        def timed(*args: Any, **kwargs: Any) -> Any:
-            t = time.thread_time()
-            try:
-                return send(*args, **kwargs)
-            finally:
-                spent[0] += time.thread_time() - t
+            def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
+                t = time.thread_time()
+                try:
+                    return _call(*args, **kwargs)
+                finally:
+                    spent[0] += time.thread_time() - t
+                    spent[1] += 1
 
-        recorder.rec.send_columns = timed
+            setattr(rec, name, timed)
         tel = Telemetry()
         tel._frames = list(source.telemetry()._frames)  # the frames the rows number
         streams = RobotStreams(1, Handle(tel))
@@ -222,24 +276,44 @@ def send_path(laps: int, repeats: int, batch_rows: int) -> None:
             for row in rows[start:start + batch_rows]:
                 tel.append(row)
             t = time.thread_time()
-            streams.send(recorder.rec, lambda _t: None, False)
+            streams.send(rec, lambda _t: None, False)
             total += time.thread_time() - t
         t = time.thread_time()
-        streams.close(recorder.rec)
+        streams.close(rec)
         total += time.thread_time() - t
         recorder.close()
-        return total, spent[0]
+        return total, spent[0], int(spent[1])
 
-    with tempfile.TemporaryDirectory() as tmp:
-        one(Path(tmp) / "warm.rrd")
-        runs = [one(Path(tmp) / f"{i}.rrd") for i in range(repeats)]
     n = len(rows)
-    total, in_rerun = min(r[0] for r in runs), min(r[1] for r in runs)
-    print(f"send: the square x{laps}'s telemetry ({n} rows) sent {batch_rows} rows a batch, "
-          f"best of {repeats}, {load()}")
-    print(f"  send path {total * 1e3:.1f} ms ({total / n * 1e6:.3f} us a row), of it rerun's "
-          f"send_columns {in_rerun * 1e3:.1f} ms ({in_rerun / n * 1e6:.3f} us), the rest "
-          f"{(total - in_rerun) / n * 1e6:.3f} us a row")
+    results: dict[int, tuple[float, float, int]] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        one(Path(tmp) / "warm.rrd", sizes[0])
+        runs: dict[int, list[tuple[float, float, int]]] = {size: [] for size in sizes}
+        for i in range(repeats):  # interleaved, so the machine's load hits all alike
+            for size in sizes:
+                runs[size].append(one(Path(tmp) / f"{i}-{size}.rrd", size))
+        for size, got in runs.items():
+            results[size] = (min(r[0] for r in got), min(r[1] for r in got), got[0][2])
+    print(f"send: the square x{laps}'s telemetry ({n} rows) sent in batches, best of {repeats}, "
+          f"interleaved, {load()}")
+    batches = {size: math.ceil(n / size) for size in sizes}
+    for size, (total, in_rerun, calls) in results.items():
+        print(f"  {size:6d} rows a batch ({batches[size]:3d} batches): send path "
+              f"{total * 1e3:6.1f} ms ({total / n * 1e6:.3f} us a row), of it rerun's calls "
+              f"{in_rerun * 1e3:5.1f} ms ({in_rerun / n * 1e6:.3f} us; {calls} calls, "
+              f"{calls / batches[size]:.1f} a batch), the rest {(total - in_rerun) / n * 1e6:.3f}"
+              " us a row")
+    if len(sizes) > 1:  # total = batches * fixed + rows * per_row: per_row is common to all
+        for label, k in (("send path", 0), ("rerun's calls", 1)):
+            xs = [batches[size] for size in sizes]
+            ys = [results[size][k] for size in sizes]
+            mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+            slope = (sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True))
+                     / sum((x - mx) ** 2 for x in xs))
+            per_row = (my - slope * mx) / n
+            calls = results[sizes[0]][2] / batches[sizes[0]]
+            print(f"  fitted, {label}: {slope * 1e3:.3f} ms a batch ({slope / calls * 1e6:.0f} us "
+                  f"per rerun call, {calls:.1f} calls a batch) + {per_row * 1e6:.3f} us a row")
 
 
 # ---------------------------------------------------------------------- run
@@ -434,7 +508,8 @@ def main() -> None:
     p = sub.add_parser("send")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=7)
-    p.add_argument("--batch-rows", type=int, default=65536)
+    p.add_argument("--batch-rows", default="65536",
+                   help="rows a batch; several, comma-separated, fit a batch's fixed cost")
     p = sub.add_parser("run")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--workbench", default=shutil.which("workbench") or "workbench")
@@ -456,7 +531,7 @@ def main() -> None:
     elif args.part == "overhead":
         overhead(args.laps, args.repeats)
     elif args.part == "send":
-        send_path(args.laps, args.repeats, args.batch_rows)
+        send_path(args.laps, args.repeats, [int(v) for v in args.batch_rows.split(",")])
     elif args.part == "run":
         run_cli(args.repeats, args.workbench)
     elif args.part == "idle":
