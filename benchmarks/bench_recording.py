@@ -1,6 +1,6 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
-    python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5]
+    python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5] [--batch-rows N]
     python benchmarks/bench_recording.py send [--laps 100] [--repeats 7] [--batch-rows 65536[,...]]
     python benchmarks/bench_recording.py run [--repeats 3] [--workbench PATH]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
@@ -72,7 +72,7 @@ def load() -> str:
 # ---------------------------------------------------------------------- overhead
 
 
-def overhead(laps: int, repeats: int) -> None:
+def overhead(laps: int, repeats: int, batch_rows: int | None = None) -> None:
     import math
 
     from robot import commands as c
@@ -114,7 +114,8 @@ def overhead(laps: int, repeats: int) -> None:
 
     def run(save: Path | None, telemetry: bool) -> tuple[float, float, float, float]:
         s: Any = session(telemetry)
-        recorder = SessionRecorder.open(save=save) if save else None
+        options = {} if batch_rows is None else {"batch_rows": batch_rows}
+        recorder = SessionRecorder.open(save=save, **options) if save else None
         tail: dict[str, float] = {}
         if recorder:
             timing_rerun(recorder.rec)
@@ -505,6 +506,8 @@ def main() -> None:
     p = sub.add_parser("overhead")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--batch-rows", type=int, default=None,
+                   help="the recorder's batch_rows (default: the recorder's own schedule)")
     p = sub.add_parser("send")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=7)
@@ -529,7 +532,7 @@ def main() -> None:
     if args.part == "fuzz":
         fuzz(args.tries, args.seed, args.cli)
     elif args.part == "overhead":
-        overhead(args.laps, args.repeats)
+        overhead(args.laps, args.repeats, args.batch_rows)
     elif args.part == "send":
         send_path(args.laps, args.repeats, [int(v) for v in args.batch_rows.split(",")])
     elif args.part == "run":

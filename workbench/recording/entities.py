@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from robot.units import rad_to_deg
+from workbench.recording.columns import SIM_TIME, WALL_TIME, ColumnKit
 from workbench.recording.geometry import (
     LayoutDrawing,
     body_outlines,
@@ -24,8 +25,6 @@ WORLD = "world"
 LAYOUT = "world/layout"
 GRID = "world/grid"
 CONSOLE = "console"
-SIM_TIME = "sim_time"
-WALL_TIME = "wall_time"
 
 Rgba = tuple[int, int, int, int]
 
@@ -83,37 +82,13 @@ def _light(rgba: Rgba, alpha: int = 255) -> Rgba:
     return ((r + 255) // 2, (g + 255) // 2, (b + 255) // 2, alpha)
 
 
-class TimeColumn:
-    """A column of one timeline's times for ``send_columns`` (rerun's ``TimeColumnLike``),
-    made from an arrow array of durations or timestamps in ns: without the copy and the
-    checks of ``rr.TimeColumn`` (about 60 us a column of 16,384 rows)."""
-
-    def __init__(self, timeline: str, times: Any) -> None:
-        self.timeline = timeline
-        self.times = times
-
-    def timeline_name(self) -> str:
-        return self.timeline
-
-    def as_arrow_array(self) -> Any:
-        return self.times
-
-
-def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None) -> list[Any]:
+def time_indexes(sim_s: np.ndarray, wall_s: np.ndarray | None,
+                 kit: ColumnKit | None = None) -> list[Any]:
     """Time columns: ``sim_time`` (duration, s) and, for live sessions, ``wall_time``
     (timestamp, seconds since the epoch); either may be given already converted
     (:func:`time_stamps`)."""
-    import pyarrow as pa
-
     sim, wall = (sim_s, wall_s) if sim_s.dtype.kind == "m" else time_stamps(sim_s, wall_s)
-    # the nanoseconds as int64 arrow arrays viewed as times: no copy (pa.array of a
-    # timedelta64 array converts it, 110 us for 65,536 rows)
-    out = [TimeColumn(SIM_TIME, pa.array(np.ascontiguousarray(sim).view(np.int64))
-                      .view(pa.duration("ns")))]
-    if wall is not None:
-        out.append(TimeColumn(WALL_TIME, pa.array(np.ascontiguousarray(wall).view(np.int64))
-                              .view(pa.timestamp("ns"))))
-    return out
+    return (kit or ColumnKit()).times(sim, wall)
 
 
 def time_stamps(sim_s: np.ndarray, wall_s: np.ndarray | None
@@ -274,34 +249,13 @@ def f64_array(values: np.ndarray) -> Any:
     return pa.array(np.asarray(values, dtype=np.float64))
 
 
-def row_offsets(counts: np.ndarray | None, n: int) -> np.ndarray:
-    """Offsets (n + 1,) int32 of a column whose row i holds ``counts[i]`` values (one each
-    when ``counts`` is None)."""
-    if counts is None:
-        return np.arange(n + 1, dtype=np.int32)
-    out = np.zeros(n + 1, dtype=np.int32)
-    np.cumsum(counts, out=out[1:])
-    return out
-
-
-def component_column(descriptor: Any, batch: Any, offsets: np.ndarray) -> Any:
-    """A column of ``send_columns``: ``batch`` (a rerun ``...Batch`` of every row's values
-    laid end to end) cut into rows at ``offsets``. The same column the archetypes'
-    ``columns()`` make, without their per-call checks and unit-length partition (about
-    0.1 ms each for a batch of 16,384 rows)."""
-    import rerun as rr
-
-    return rr.ComponentColumn(descriptor, batch, offsets=offsets)
-
-
 def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
-                   y_cm: np.ndarray, theta_rad: np.ndarray) -> None:
+                   y_cm: np.ndarray, theta_rad: np.ndarray, kit: ColumnKit | None = None
+                   ) -> None:
     """Poses, one per row: the entity's transform (a translation in cm and a rotation about
     the z axis), which places the static shapes logged under it, and the exact values as
     ``x_cm``, ``y_cm``, ``theta_deg`` (float64)."""
-    import rerun as rr
-    from rerun import components as rc
-
+    k = kit or ColumnKit()
     n = len(x_cm)
     theta = np.asarray(theta_rad, dtype=np.float64)
     half = theta / 2.0
@@ -310,30 +264,30 @@ def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
     quaternion = np.zeros((n, 4), dtype=np.float32)  # x, y, z, w: about z
     np.sin(half, out=quaternion[:, 2], casting="same_kind")  # float64, then float32
     np.cos(half, out=quaternion[:, 3], casting="same_kind")
-    offsets = row_offsets(None, n)
-    cols = [
-        component_column(rr.Transform3D.descriptor_translation(),
-                         rc.Translation3DBatch(translation), offsets),
-        component_column(rr.Transform3D.descriptor_quaternion(),
-                         rc.RotationQuatBatch(quaternion), offsets),
-        *rr.AnyValues.columns(x_cm=f64_array(x_cm), y_cm=f64_array(y_cm),
-                              theta_deg=f64_array(rad_to_deg(theta))),
-    ]
-    rec.send_columns(entity, indexes=idx, columns=cols)
+    unit = k.unit_offsets(n)
+    rec.send_columns(entity, indexes=idx, columns=[
+        k.column(k.translation, k.vec3(translation), unit),
+        k.column(k.quaternion, k.quat(quaternion), unit),
+        k.column(k.named("x_cm"), k.f64(x_cm), unit),
+        k.column(k.named("y_cm"), k.f64(y_cm), unit),
+        k.column(k.named("theta_deg"), k.f64(rad_to_deg(theta)), unit),
+    ])
 
 
-def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray
-                ) -> None:
+def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray,
+                kit: ColumnKit | None = None) -> None:
     """At most one point per row; a NaN row holds no point (nothing drawn then)."""
-    import rerun as rr
-    from rerun import components as rc
-
+    k = kit or ColumnKit()
     valid = np.isfinite(x_cm) & np.isfinite(y_cm)
-    xy = np.empty((int(np.count_nonzero(valid)), 2), dtype=np.float32)
-    xy[:, 0], xy[:, 1] = x_cm[valid], y_cm[valid]
-    rec.send_columns(entity, indexes=idx, columns=[component_column(
-        rr.Points2D.descriptor_positions(), rc.Position2DBatch(xy),
-        row_offsets(valid, len(valid)))])
+    count = int(np.count_nonzero(valid))
+    xy = np.empty((count, 2), dtype=np.float32)
+    if count == len(valid):
+        xy[:, 0], xy[:, 1] = x_cm, y_cm
+        offsets = k.unit_offsets(count)
+    else:
+        xy[:, 0], xy[:, 1] = x_cm[valid], y_cm[valid]
+        offsets = k.offsets(valid)
+    rec.send_columns(entity, indexes=idx, columns=[k.column(k.positions, k.vec2(xy), offsets)])
 
 
 def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
@@ -353,14 +307,12 @@ def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
     rec.send_columns(entity, indexes=idx, columns=cols)
 
 
-def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray) -> None:
+def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray,
+                 kit: ColumnKit | None = None) -> None:
     """One scalar per row (a time series)."""
-    import rerun as rr
-    from rerun import components as rc
-
-    values = np.asarray(values, dtype=np.float64)
-    rec.send_columns(entity, indexes=idx, columns=[component_column(
-        rr.Scalars.descriptor_scalars(), rc.ScalarBatch(values), row_offsets(None, len(values)))])
+    k = kit or ColumnKit()
+    rec.send_columns(entity, indexes=idx, columns=[
+        k.column(k.scalars, k.f64(values), k.unit_offsets(len(values)))])
 
 
 def send_contacts(rec: Any, robot_id: int, idx: list[Any], xy_cm: Sequence[np.ndarray],

@@ -31,6 +31,7 @@ from robot.units import mm_to_cm
 from workbench.errors import RecordingError
 from workbench.recording import APPLICATION_ID
 from workbench.recording import entities as ent
+from workbench.recording.columns import ColumnKit
 from workbench.recording.files import AtomicRecordingFile
 from workbench.recording.geometry import drawing_points, layout_drawing
 from workbench.recording.grid import Bounds, Grid, make_grid
@@ -74,6 +75,7 @@ class SessionRecorder:
     def __init__(self, rec: Any, *, batch_rows: int = BATCH_ROWS,
                  live_flush_s: float = 0.25) -> None:
         self.rec = rec
+        self.kit = ColumnKit()  # the arrow columns' descriptors and types, made once
         self.batch_rows = batch_rows
         self.live_flush_s = live_flush_s
         self.session: Session | None = None
@@ -164,7 +166,7 @@ class SessionRecorder:
 
     def _add_robot(self, rid: int, handle: RobotHandle, *, send_blueprint: bool = True
                    ) -> RobotStreams:
-        robot = RobotStreams(rid, handle)
+        robot = RobotStreams(rid, handle, self.kit)
         self._robots[rid] = robot
         if robot.telemetry is None:
             self._polled.append(robot)
@@ -310,7 +312,7 @@ class SessionRecorder:
         self._console = []
         t = np.array([r[0] for r in rows])
         wall = np.array([r[1] for r in rows]) if self.live else None
-        ent.send_text(self.rec, ent.CONSOLE, ent.time_indexes(t, wall),
+        ent.send_text(self.rec, ent.CONSOLE, ent.time_indexes(t, wall, self.kit),
                       [r[2] for r in rows], [r[3] for r in rows])
 
     # ------------------------------------------------------------------ closing

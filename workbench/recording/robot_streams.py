@@ -23,6 +23,7 @@ from robot.status import FLAG_MASK, status_names
 from robot.units import mm_to_cm
 from workbench.recording import entities as ent
 from workbench.recording.changes import ChangeFilter, Rows
+from workbench.recording.columns import ColumnKit
 from workbench.recording.geometry import PathTracker, TrailSegments
 from workbench.recording.grid import Bounds
 
@@ -63,9 +64,12 @@ class Polled:
 class RobotStreams:
     """What the recorder keeps for one robot: its handle, what was sent, the filters."""
 
-    def __init__(self, robot_id: int, handle: RobotHandle) -> None:
+    def __init__(self, robot_id: int, handle: RobotHandle, kit: ColumnKit | None = None
+                 ) -> None:
         self.robot_id = robot_id
         self.handle = handle
+        self.kit = kit or ColumnKit()
+        """What makes the arrow columns (one per recorder: its descriptors made once)."""
         self.telemetry = handle.telemetry()
         body = handle.body()
         if body is not None:
@@ -178,7 +182,7 @@ class RobotStreams:
         self.contacts_sent = tel.contact_count
         t = np.array([c.time_s for c in new])
         wall = wall_at(t)
-        idx = ent.time_indexes(t, wall)
+        idx = ent.time_indexes(t, wall, self.kit)
         points, labels = [], []
         for c in new:
             self.contacts.append((mm_to_cm(c.x_mm), mm_to_cm(c.y_mm), f"hit {c.name}"))
@@ -186,7 +190,7 @@ class RobotStreams:
             points.append(np.array([p[:2] for p in self.contacts]))
             labels.append([p[2] for p in self.contacts])
         ent.send_contacts(rec, self.robot_id, idx, points, labels)
-        ent.send_text(rec, ent.CONSOLE, ent.time_indexes(t, wall),
+        ent.send_text(rec, ent.CONSOLE, idx,
                       [f"robot {self.robot_id} ! {c.message}" for c in new], ["ERROR"] * len(new))
 
     def _send_polled(self, rec: Any, live: bool) -> int:
@@ -220,18 +224,19 @@ class RobotStreams:
     def _emit(self, rec: Any, name: str, rows: Rows) -> None:
         if not len(rows):
             return
-        idx = ent.time_indexes(rows.sim_s, rows.wall_s)
+        kit = self.kit
+        idx = ent.time_indexes(rows.sim_s, rows.wall_s, kit)
         v, rid = rows.values, self.robot_id
         if name in ("true", "estimate"):
-            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, *v)
+            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, *v, kit=kit)
         elif name == "target":
-            ent.send_points(rec, ent.robot_entity(rid, name), idx, *v)
+            ent.send_points(rec, ent.robot_entity(rid, name), idx, *v, kit=kit)
         elif name == "sonar":  # columns: echo x, y, range, sensor x, y
             ent.send_sonar(rec, ent.robot_entity(rid, name), idx, np.column_stack(v[3:5]),
                            np.column_stack(v[0:2]), v[2])
         else:
             side, kind = name.split("/")
-            ent.send_scalars(rec, ent.wheel_entity(rid, side, kind), idx, v[0])
+            ent.send_scalars(rec, ent.wheel_entity(rid, side, kind), idx, v[0], kit=kit)
 
     def _send_status(self, rec: Any, t: np.ndarray, wall: np.ndarray | None,
                      words: np.ndarray) -> None:
@@ -244,7 +249,7 @@ class RobotStreams:
         text = [f"robot {self.robot_id}: {' '.join(status_names(int(f)))}"
                 for f in flags[changed]]
         level = [ent.status_level(int(f)) for f in flags[changed]]
-        idx = ent.time_indexes(t[changed], None if wall is None else wall[changed])
+        idx = ent.time_indexes(t[changed], None if wall is None else wall[changed], self.kit)
         ent.send_text(rec, ent.status_entity(self.robot_id), idx, text, level)
 
     def _send_trail(self, rec: Any, x_cm: np.ndarray, y_cm: np.ndarray, sim_s: float,
