@@ -1,6 +1,7 @@
 """What recording costs: time beside the session alone, bytes while idle, memory of big trials.
 
     python benchmarks/bench_recording.py overhead [--laps 100] [--repeats 5] [--batch-rows N]
+        [--overwrite]
     python benchmarks/bench_recording.py send [--laps 100] [--repeats 7] [--batch-rows 65536[,...]]
     python benchmarks/bench_recording.py run [--repeats 3] [--workbench PATH]
     python benchmarks/bench_recording.py idle [--seconds 60] [--workbench PATH]
@@ -9,7 +10,8 @@
 
 overhead: one simulated robot (ideal profile) drives the square ``--laps`` times: the session
 alone (keeping no telemetry, as ``workbench run`` without ``--save`` does), the same keeping
-its per-tick telemetry, and recorded by a ``SessionRecorder`` to a file; interleaved so that
+its per-tick telemetry, and recorded by a ``SessionRecorder`` to a file (a new one each time;
+``--overwrite``: over the last run's, so that closing also deletes it); interleaved so that
 the machine's load hits all alike, best of ``--repeats``. Prints the wall and CPU time (CPU
 counts rerun's own threads too) and the ratios, measured in this one run. The library is the
 one importable here: run this file with another checkout's Python to measure that checkout.
@@ -72,7 +74,8 @@ def load() -> str:
 # ---------------------------------------------------------------------- overhead
 
 
-def overhead(laps: int, repeats: int, batch_rows: int | None = None) -> None:
+def overhead(laps: int, repeats: int, batch_rows: int | None = None,
+             overwrite: bool = False) -> None:
     import math
 
     from robot import commands as c
@@ -139,9 +142,12 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         save = Path(tmp) / "bench.rrd"
         run(save, True)  # warm-up: imports, first file
-        for _ in range(repeats):  # interleaved, so the machine's load hits all alike
+        for i in range(repeats):  # interleaved, so the machine's load hits all alike
             cases["alone"].append(run(None, False))
             cases["telemetry"].append(run(None, True))
+            if not overwrite:  # a new file each time: not the time to delete the last one
+                save.unlink()
+                save = Path(tmp) / f"bench-{i}.rrd"
             cases["recorded"].append(run(save, True))
         size = save.stat().st_size
     sim_s = cases["alone"][0][0]
@@ -508,6 +514,9 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--batch-rows", type=int, default=None,
                    help="the recorder's batch_rows (default: the recorder's own schedule)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="each recorded run saves over the last one's file (the close then "
+                        "includes deleting it)")
     p = sub.add_parser("send")
     p.add_argument("--laps", type=int, default=100)
     p.add_argument("--repeats", type=int, default=7)
@@ -532,7 +541,7 @@ def main() -> None:
     if args.part == "fuzz":
         fuzz(args.tries, args.seed, args.cli)
     elif args.part == "overhead":
-        overhead(args.laps, args.repeats, args.batch_rows)
+        overhead(args.laps, args.repeats, args.batch_rows, args.overwrite)
     elif args.part == "send":
         send_path(args.laps, args.repeats, [int(v) for v in args.batch_rows.split(",")])
     elif args.part == "run":

@@ -186,6 +186,35 @@ def test_two_runs_cannot_save_to_one_name_at_once(tmp_path):
     AtomicRecordingFile.open(target).discard()  # free again
 
 
+def test_the_file_goes_to_disk_beside_the_session_and_its_sync_thread_ends_with_it(
+        tmp_path, monkeypatch):
+    synced: list[int] = []
+    real = os.fdatasync
+
+    def spy(fd: int) -> None:
+        synced.append(os.fstat(fd).st_size)
+        real(fd)
+
+    monkeypatch.setattr(os, "fdatasync", spy)
+    target = tmp_path / "run.rrd"
+    file = AtomicRecordingFile.open(target)
+    partial_path(target).write_bytes(b"RRF2 first batch")
+    file.sync_soon()  # returns at once; the file's own thread syncs
+    deadline = time.monotonic() + 10
+    while not synced and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert synced and synced[0] == len(b"RRF2 first batch")
+    assert any(t.name == "recording-sync" for t in threading.enumerate())
+    file.commit()
+    assert not any(t.name == "recording-sync" for t in threading.enumerate())
+    assert target.read_bytes() == b"RRF2 first batch" and not partial_path(target).exists()
+    other = AtomicRecordingFile.open(tmp_path / "other.rrd")
+    other.sync_soon()
+    other.discard()  # given up: the thread ends too, the partial file goes
+    assert not any(t.name == "recording-sync" for t in threading.enumerate())
+    assert not partial_path(tmp_path / "other.rrd").exists()
+
+
 def test_a_rename_over_a_directory_keeps_the_partial_file_and_says_where(tmp_path):
     target = tmp_path / "run.rrd"
     file = AtomicRecordingFile.open(target)

@@ -12,6 +12,11 @@ is closed (its footer written) the partial file is flushed to disk and renamed o
 good recording of an earlier run) and its data in ``NAME.partial.rrd``, which ``replay`` and
 ``view`` still read up to its last whole message. While a run writes the partial file it holds
 an exclusive lock on it, so two runs saving to the same name do not write one file at once.
+
+Making the file durable at the end costs time in proportion to what is not yet on disk (about
+7 ms for the 18 MB of a long session here); so while the session runs, each batch sent asks
+a thread of the file's own to write what rerun has written so far to disk
+(:meth:`AtomicRecordingFile.sync_soon`), and the last ``fsync`` has only the last batch left.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import os
 import stat
+import threading
 from pathlib import Path
 
 from workbench.errors import RecordingError
@@ -86,6 +92,9 @@ class AtomicRecordingFile:
         self.target = target
         self.partial = partial_path(target)
         self._fd: int | None = None
+        self._syncer: threading.Thread | None = None
+        self._sync_wanted = threading.Event()
+        self._stopping = False
 
     @classmethod
     def open(cls, target: Path) -> AtomicRecordingFile:
@@ -111,11 +120,41 @@ class AtomicRecordingFile:
         out._fd = fd
         return out
 
+    def sync_soon(self) -> None:
+        """Have what was written so far go to disk, on a thread of its own (the caller does
+        not wait; a request while one is under way is served when it ends), so that
+        :meth:`commit` has little left to write."""
+        if self._fd is None:
+            return
+        if self._syncer is None:
+            self._syncer = threading.Thread(target=self._sync_loop, args=(self._fd,),
+                                            name="recording-sync", daemon=True)
+            self._syncer.start()
+        self._sync_wanted.set()
+
+    def _sync_loop(self, fd: int) -> None:
+        while True:
+            self._sync_wanted.wait()
+            if self._stopping:
+                return
+            self._sync_wanted.clear()
+            with contextlib.suppress(OSError):
+                os.fdatasync(fd)
+
+    def _stop_syncing(self) -> None:
+        """End the sync thread (after the sync under way, if any)."""
+        if self._syncer is not None:
+            self._stopping = True
+            self._sync_wanted.set()
+            self._syncer.join()
+            self._syncer = None
+
     def commit(self) -> None:
         """Flush the partial file to disk and rename it over the target; the lock goes
         with it. :class:`RecordingError` (the partial file kept) when the rename fails."""
         if self._fd is None:
             return
+        self._stop_syncing()
         fd, self._fd = self._fd, None
         try:
             with contextlib.suppress(OSError):
@@ -134,6 +173,7 @@ class AtomicRecordingFile:
         """Give up the partial file without touching the target (nothing was recorded)."""
         if self._fd is None:
             return
+        self._stop_syncing()
         fd, self._fd = self._fd, None
         with contextlib.suppress(OSError):
             self.partial.unlink()
