@@ -162,6 +162,7 @@ class Telemetry:
         self._state = _ChangeLog(len(STATE))
         self._sonar = _ChangeLog(len(SONAR))
         self._frames: list[tuple[float, float, float, float, float]] = []
+        self._frame_table: tuple[int, np.ndarray] | None = None  # of the first k frames
         self._last_frame: Pose | None = None  # the frame numbered last, and its number
         self._last_number = -1
         self.contacts: deque[Contact] = deque(maxlen=CONTACTS_KEPT)
@@ -284,7 +285,7 @@ class Telemetry:
         wanted = set(names)
         if not len(raw["time_s"]):
             return {name: np.empty(0) for name in _DERIVED if name in wanted}
-        frames = np.array(self._frames).reshape(-1, 5).T  # x, y, theta, cos, sin
+        frames = self._frame_columns()  # x, y, theta, cos, sin
         out: dict[str, np.ndarray] = {}
         if wanted & set(_PATH):
             i = raw["frame"].astype(np.intp)
@@ -301,6 +302,15 @@ class Telemetry:
             out["target_x_mm"] = ax + ac * xd - as_ * yd
             out["target_y_mm"] = ay + as_ * xd + ac * yd
         return out
+
+    def _frame_columns(self) -> np.ndarray:
+        """The frames as (5, k) float64: x, y, theta, cos, sin (made again only when frames
+        were added: a recorder reads the rows of a long session a batch at a time, and the
+        session numbers a frame per path command)."""
+        k = len(self._frames)
+        if self._frame_table is None or self._frame_table[0] != k:
+            self._frame_table = (k, np.array(self._frames).reshape(-1, 5).T)
+        return self._frame_table[1]
 
     def release(self, before: int) -> None:
         """Let go of the sealed blocks whose rows all lie before row ``before`` (a consumer,

@@ -250,7 +250,7 @@ def f64_array(values: np.ndarray) -> Any:
 
 
 def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
-                   y_cm: np.ndarray, theta_rad: np.ndarray, kit: ColumnKit | None = None
+                   y_cm: np.ndarray, theta_rad: np.ndarray, *, kit: ColumnKit | None = None
                    ) -> None:
     """Poses, one per row: the entity's transform (a translation in cm and a rotation about
     the z axis), which places the static shapes logged under it, and the exact values as
@@ -275,7 +275,7 @@ def send_pose_rows(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray,
 
 
 def send_points(rec: Any, entity: str, idx: list[Any], x_cm: np.ndarray, y_cm: np.ndarray,
-                kit: ColumnKit | None = None) -> None:
+                *, kit: ColumnKit | None = None) -> None:
     """At most one point per row; a NaN row holds no point (nothing drawn then)."""
     k = kit or ColumnKit()
     valid = np.isfinite(x_cm) & np.isfinite(y_cm)
@@ -308,7 +308,7 @@ def send_sonar(rec: Any, entity: str, idx: list[Any], sensor_xy_cm: np.ndarray,
 
 
 def send_scalars(rec: Any, entity: str, idx: list[Any], values: np.ndarray,
-                 kit: ColumnKit | None = None) -> None:
+                 *, kit: ColumnKit | None = None) -> None:
     """One scalar per row (a time series)."""
     k = kit or ColumnKit()
     rec.send_columns(entity, indexes=idx, columns=[

@@ -85,6 +85,7 @@ class RobotStreams:
         self.paths_dirty = False
         self.paths_time_s = 0.0
         self.flags: int | None = None  # last status flags sent
+        self._status_lines: dict[int, tuple[str, str]] = {}  # by flags: text, level
         self.polled = Polled()
         self.filters: dict[str, ChangeFilter] = {}
         self.seen = Bounds()
@@ -228,9 +229,9 @@ class RobotStreams:
         idx = ent.time_indexes(rows.sim_s, rows.wall_s, kit)
         v, rid = rows.values, self.robot_id
         if name in ("true", "estimate"):
-            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, *v, kit=kit)
+            ent.send_pose_rows(rec, ent.robot_entity(rid, name), idx, v[0], v[1], v[2], kit=kit)
         elif name == "target":
-            ent.send_points(rec, ent.robot_entity(rid, name), idx, *v, kit=kit)
+            ent.send_points(rec, ent.robot_entity(rid, name), idx, v[0], v[1], kit=kit)
         elif name == "sonar":  # columns: echo x, y, range, sensor x, y
             ent.send_sonar(rec, ent.robot_entity(rid, name), idx, np.column_stack(v[3:5]),
                            np.column_stack(v[0:2]), v[2])
@@ -246,11 +247,21 @@ class RobotStreams:
         if not len(changed):
             return
         self.flags = int(flags[-1])
-        text = [f"robot {self.robot_id}: {' '.join(status_names(int(f)))}"
-                for f in flags[changed]]
-        level = [ent.status_level(int(f)) for f in flags[changed]]
+        lines = [self._status_line(f) for f in flags[changed].tolist()]
+        text = [line for line, _ in lines]
+        level = [lvl for _, lvl in lines]
         idx = ent.time_indexes(t[changed], None if wall is None else wall[changed], self.kit)
         ent.send_text(rec, ent.status_entity(self.robot_id), idx, text, level)
+
+    def _status_line(self, flags: int) -> tuple[str, str]:
+        """The status entity's text and level of ``flags`` (made once per flags value: a
+        robot's status takes a few values, a thousand times in a long session)."""
+        found = self._status_lines.get(flags)
+        if found is None:
+            found = self._status_lines[flags] = (
+                f"robot {self.robot_id}: {' '.join(status_names(flags))}",
+                ent.status_level(flags))
+        return found
 
     def _send_trail(self, rec: Any, x_cm: np.ndarray, y_cm: np.ndarray, sim_s: float,
                     wall_s: float | None) -> None:
