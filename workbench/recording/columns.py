@@ -42,8 +42,9 @@ class TimeColumn:
 
 
 class Column:
-    """A component column for ``send_columns`` (what ``rr.ComponentColumn`` gives it): the
-    component's descriptor and its rows as an arrow list array."""
+    """A component column for ``send_columns`` (what ``rr.ComponentColumn`` gives it: the
+    component's descriptor and its rows as an arrow list array), or a component batch for
+    ``log`` (its descriptor and its values)."""
 
     def __init__(self, descriptor: Any, array: Any) -> None:
         self.descriptor = descriptor
@@ -72,6 +73,9 @@ class ColumnKit:
         self.quaternion = rr.Transform3D.descriptor_quaternion()
         self.positions = rr.Points2D.descriptor_positions()
         self.scalars = rr.Scalars.descriptor_scalars()
+        self.strips_descriptor = rr.LineStrips2D.descriptor_strips()
+        self._no_labels = Column(rr.Points2D.descriptor_show_labels(), pa.array([False]))
+        self._strip = rc.LineStrip2DBatch._ARROW_DATATYPE
         self._named: dict[str, Any] = {}  # AnyValues components, by name
         self._vec3 = rc.Translation3DBatch._ARROW_DATATYPE
         self._quat = rc.RotationQuatBatch._ARROW_DATATYPE
@@ -139,6 +143,25 @@ class ColumnKit:
         """The rows of a component: ``values`` (arrow) cut at ``offsets`` (arrow int32,
         :meth:`unit_offsets`, :meth:`offsets`)."""
         return Column(descriptor, self._pa.ListArray.from_arrays(offsets, values))
+
+    def strips(self, strips: list[np.ndarray] | np.ndarray) -> list[Column]:
+        """The components of ``rr.LineStrips2D(strips)`` for ``log``: ``strips`` a list of
+        (k, 2) arrays or one (n, k, 2) array (cm), as one arrow array of their float32
+        points cut at each strip's end (rerun's own makes a Python list of n offsets)."""
+        if isinstance(strips, np.ndarray):
+            n, k = strips.shape[0], strips.shape[1] if strips.ndim == 3 else 0
+            counts = np.full(n, k, dtype=np.int32)
+            points = strips.reshape(-1, 2)
+        else:
+            counts = np.array([len(strip) for strip in strips], dtype=np.int32)
+            points = np.concatenate(strips).reshape(-1, 2) if strips else np.zeros((0, 2))
+        return [Column(self.strips_descriptor, self._pa.ListArray.from_arrays(
+            self.offsets(counts), self.vec2(points), type=self._strip))]
+
+    def points(self, xy: np.ndarray) -> list[Column]:
+        """The components of ``rr.Points2D(xy, labels=None, show_labels=False)`` for
+        ``log``: (n, 2) positions (cm) and labels not shown."""
+        return [Column(self.positions, self.vec2(xy)), self._no_labels]
 
     def times(self, sim: np.ndarray, wall: np.ndarray | None) -> list[TimeColumn]:
         """Time columns from ``sim`` (n,) ``timedelta64[ns]`` and ``wall`` (n,)

@@ -339,17 +339,18 @@ def send_text(rec: Any, entity: str, idx: list[Any], text: Sequence[str],
 
 
 def log_strips(rec: Any, entity: str, strips: list[np.ndarray] | np.ndarray, sim_s: float,
-               wall_s: float | None, points: np.ndarray | None = None,
-               labels: list[str] | None = None) -> None:
-    """Replace an entity's line strips (and points) at one time: a trail or the paths.
-    ``strips``: a list of (k, 2) arrays, or one (n, k, 2) array of strips of one length."""
-    import rerun as rr
-
+               wall_s: float | None, points: np.ndarray | None = None, *,
+               kit: ColumnKit | None = None) -> None:
+    """Replace an entity's line strips (and points, labels not shown) at one time: a trail
+    or the paths. ``strips``: a list of (k, 2) arrays, or one (n, k, 2) array of strips of
+    one length (cm). What ``rr.LineStrips2D(strips)`` and ``rr.Points2D(points)`` log, made
+    by ``kit`` (rerun's own takes 4.4 ms for the 500 paths of the long square)."""
+    k = kit or ColumnKit()
     set_time(rec, sim_s, wall_s)
-    parts: list[Any] = [rr.LineStrips2D(strips)]
+    parts = k.strips(strips)
     if points is not None:
-        parts.append(rr.Points2D(points, labels=labels, show_labels=labels is not None))
-    rec.log(entity, *parts)
+        parts += k.points(points)
+    rec.log(entity, parts)
 
 
 def status_level(flags: int) -> str:

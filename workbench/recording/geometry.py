@@ -170,6 +170,7 @@ class PathTracker:
         self.frame: Pose = (0.0, 0.0, 0.0)
         self.lines: list[PathLine] = []
         self._point: tuple[float, float] | None = None
+        self._strips_cm = np.zeros((0, 2, 2))  # of the first lines, made by strips_cm
 
     def add(self, command: Command, robot_xy_mm: tuple[float, float] | None) -> bool:
         """Take one command; True when it added a path line."""
@@ -196,10 +197,16 @@ class PathTracker:
 
     def strips_cm(self) -> np.ndarray:
         """Every line, (n, 2, 2) cm: its start and its end (one array, which rerun takes
-        whole; a list of n small arrays it converts one by one, 25 us each)."""
-        return mm_to_cm(np.array([(ln.start_mm, ln.end_mm) for ln in self.lines],
-                                 dtype=np.float64).reshape(-1, 2, 2))
+        whole; a list of n small arrays it converts one by one, 25 us each). Made from the
+        lines added since the last call and the array of the others (a recording asks for
+        every line at each batch that added one)."""
+        have = len(self._strips_cm)
+        if have < len(self.lines):
+            new = mm_to_cm(np.array([(ln.start_mm, ln.end_mm) for ln in self.lines[have:]],
+                                    dtype=np.float64).reshape(-1, 2, 2))
+            self._strips_cm = np.concatenate([self._strips_cm, new])
+        return self._strips_cm
 
     def ends_cm(self) -> np.ndarray:
-        """Exit and rest points, (n, 2) cm."""
-        return mm_to_cm(np.array([ln.end_mm for ln in self.lines], dtype=np.float64).reshape(-1, 2))
+        """Exit and rest points, (n, 2) cm (the ends of :meth:`strips_cm`)."""
+        return self.strips_cm()[:, 1]

@@ -84,6 +84,7 @@ class RobotStreams:
         self.paths = PathTracker()
         self.paths_dirty = False
         self.paths_time_s = 0.0
+        self._paths_seen = 0  # reference paths added to ``seen``
         self.flags: int | None = None  # last status flags sent
         self._status_lines: dict[int, tuple[str, str]] = {}  # by flags: text, level
         self.polled = Polled()
@@ -269,16 +270,17 @@ class RobotStreams:
         self.seen.add(segment)
         if len(segment) >= 2:
             ent.log_strips(rec, ent.robot_entity(self.robot_id, "trail"), [segment], sim_s,
-                           wall_s)
+                           wall_s, kit=self.kit)
 
     def send_paths(self, rec: Any, wall_s: float | None) -> None:
         """The reference paths, when one was added since the last call."""
         if not self.paths_dirty:
             return
         strips = self.paths.strips_cm()
-        self.seen.add(strips)
+        self.seen.add(strips[self._paths_seen:])  # the new ones: the others are in already
+        self._paths_seen = len(strips)
         ent.log_strips(rec, ent.robot_entity(self.robot_id, "path"), strips,
-                       self.paths_time_s, wall_s, points=self.paths.ends_cm())
+                       self.paths_time_s, wall_s, points=self.paths.ends_cm(), kit=self.kit)
         self.paths_dirty = False
 
     def close(self, rec: Any) -> None:
