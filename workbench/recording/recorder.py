@@ -8,8 +8,7 @@
         recorder.close()           # sends what is left, finalises the file
 
 Per-tick telemetry of simulated robots (``robot.telemetry.Telemetry``) is sent in batches
-with ``send_columns``, in batches that grow with the square root of the rows sent (up to
-``batch_rows``, :data:`BATCH_GROWTH`) and at close; robots without telemetry
+with ``send_columns``, every ``batch_rows`` new rows and at close; robots without telemetry
 (serial robots) are polled once per step with ``latest()``, and their states collected and
 sent the same way. Each entity gets a row only where its value changes
 (:mod:`workbench.recording.changes`), so an idle robot adds nothing. In a realtime session a
@@ -43,23 +42,15 @@ if TYPE_CHECKING:
     from workbench.session import LogEntry, Session
 
 BATCH_ROWS = 16 * BLOCK_ROWS
-"""Telemetry rows per batch at the most (65,536, all robots together; about 10 MB staged
-before they go): the cap of the schedule below."""
-FIRST_BATCH_ROWS = BLOCK_ROWS
-"""Telemetry rows of a session's first batches (4,096)."""
-BATCH_GROWTH = 40.0
-"""A batch of a session not watched live holds ``BATCH_GROWTH * sqrt(rows sent so far)``
-telemetry rows, at least :data:`FIRST_BATCH_ROWS` and at most the recorder's
-``batch_rows`` (:data:`BATCH_ROWS`). A batch has a fixed cost on the session's thread, ``F``
-(``send_columns`` and rerun's chunk per entity, about 1.1 ms: ``python
-benchmarks/bench_recording.py send --batch-rows 1024,4096,16384,65536``), and every row still
-staged when the session ends costs ``r`` before the file is closed (the session's thread
-sends it, rerun's threads encode it: about 1.3 us). Of a session of ``N`` rows, batches
-growing with the square root of the rows sent cost about ``2 sqrt(N) F / c`` in batches and
-at most ``c sqrt(N) r`` at the close, least at ``c = sqrt(2 F / r)``, about 40. Fixed batches
-of 65,536 rows leave up to 65,535 rows (85 ms) for the close of any session; these leave
-about 6,600 of the long square's 85,855 (its figures: docs/recording.md). Before the close,
-rerun encodes each batch on the other core while the session runs the next."""
+"""Telemetry rows per batch of a session not watched live, all its robots together (about
+10 MB staged before they go). A batch has a fixed cost on the session's thread (a
+``send_columns`` call and a rerun chunk per entity: 1.25 ms with nothing beside it, ``python
+benchmarks/bench_recording.py send --batch-rows 1024,4096,16384,65536``, about 2 to 3 ms
+within a session), and the rows still staged when the session ends are sent at its close
+(about 1.1 us a row, waited for). Batches that grow with the square root of the rows sent
+(64 sqrt(rows), from 8,192) left the long square's close 9,819 rows instead of 20,319 (its
+tail 35 -> 19 ms) but cost the session's thread more than that in their fixed costs
+(docs/recording.md, "What recording costs"): so batches stay large."""
 MIN_BATCH_STEPS = BLOCK_ROWS // 4
 """Steps per batch at the least, however many robots share a batch's rows."""
 
@@ -79,11 +70,10 @@ class SessionRecorder:
     """Records one session into one ``rerun.RecordingStream``.
 
     ``rec`` is the stream (already given its sinks); :meth:`open` makes one. ``batch_rows``:
-    telemetry rows per ``send_columns`` batch at the most, of all robots together
-    (:data:`BATCH_ROWS`; batches grow to it as :data:`BATCH_GROWTH` says, from
-    :data:`FIRST_BATCH_ROWS` or ``batch_rows`` if that is less; a robot adds at most a row a
-    step, so a batch is due every so many steps: its rows divided by the robots keeping
-    telemetry, at least :data:`MIN_BATCH_STEPS` or the batch's rows if that is less);
+    telemetry rows per ``send_columns`` batch, of all robots together (:data:`BATCH_ROWS`;
+    a robot adds at most a row a step, so a batch is due every ``batch_rows`` steps
+    divided by the robots keeping telemetry, at least :data:`MIN_BATCH_STEPS` or
+    ``batch_rows`` if that is less);
     ``live_flush_s``: wall time between batches in a realtime session.
     """
 
@@ -106,7 +96,6 @@ class SessionRecorder:
         self._polled: list[RobotStreams] = []  # robots without telemetry, polled each step
         self._every_step = False  # live, or robots to poll: look at every step
         self._steps_left = batch_rows  # steps until the next batch is due
-        self._rows_sent = 0  # telemetry rows sent so far, all robots (the batch schedule)
         self._area = Bounds()  # what the grid must cover (cm)
         self._grid: Grid | None = None
         self.file: AtomicRecordingFile | None = None
@@ -298,7 +287,7 @@ class SessionRecorder:
             self._new_layout(self.session.layout)
         wall = time.time() if self.live else None
         for robot in self._robots.values():
-            self._rows_sent += robot.send(self.rec, self._wall_at, self.live)
+            robot.send(self.rec, self._wall_at, self.live)
             robot.send_paths(self.rec, wall)
             self._area.add(robot.seen.corners())
         self._update_grid()
@@ -313,12 +302,9 @@ class SessionRecorder:
         self._steps_left = self._batch_steps()
 
     def _batch_steps(self) -> int:
-        """Steps until the next batch: the rows of :data:`BATCH_GROWTH`'s schedule (at most
-        ``batch_rows``), of all robots with telemetry."""
+        """Steps until the next batch: ``batch_rows`` rows of all robots with telemetry."""
         keeping = sum(r.telemetry is not None for r in self._robots.values())
-        rows = min(self.batch_rows, max(FIRST_BATCH_ROWS,
-                                        int(BATCH_GROWTH * math.sqrt(self._rows_sent))))
-        return max(min(MIN_BATCH_STEPS, rows), rows // max(keeping, 1))
+        return max(min(MIN_BATCH_STEPS, self.batch_rows), self.batch_rows // max(keeping, 1))
 
     def _update_grid(self) -> None:
         """Log the grid again when what it must cover has outgrown it."""
