@@ -146,6 +146,7 @@ def test_telemetry_is_sent_in_batches(tmp_path):
 
     recorder.rec.send_columns = counting
     recorder.attach(session)
+    assert session.step_hooks == []  # not watched live: called when a batch is due, not a step
     try:
         session.execute((1, cmd) for cmd in SQUARE_CMDS)
     finally:
@@ -191,6 +192,22 @@ def test_closing_detaches_and_is_safe_twice(tmp_path):
     recorder.close()
     assert session.step_hooks == [] and session.listeners == []
     session.execute([(1, c.Logon()), (1, c.Go(100.0, 0.0, 0.0, 0.0))])  # still runs
+
+
+def test_a_call_after_steps_comes_once_at_that_step_unless_cancelled():
+    session = Session({})
+    seen: list[int] = []
+
+    def dropped(s: Session) -> None:
+        seen.append(100 + s.steps)
+
+    session.call_after(3, lambda s: seen.append(s.steps))
+    session.call_after(1, lambda s: seen.append(-s.steps))
+    session.call_after(2, dropped)
+    session.cancel_calls(dropped)
+    for _ in range(5):
+        session.step()
+    assert seen == [-1, 3] and session.steps == 5
 
 
 def test_path_frames_follow_the_executive_through_gorel():

@@ -78,6 +78,10 @@ class Session:
         self.log: deque[LogEntry] = deque(maxlen=LOG_KEPT)
         self.listeners: list[Listener] = []
         self.step_hooks: list[StepHook] = []  # called after every step (e.g. a recorder)
+        self.steps = 0
+        """Steps taken (:meth:`step`)."""
+        self._due: list[tuple[int, StepHook]] = []  # (step, hook) of call_after, by step
+        self._next_due = math.inf  # the step of the first of them
         self._wall0 = clock()
 
     # ------------------------------------------------------------------ log
@@ -108,6 +112,29 @@ class Session:
         for handle in self.handles.values():
             handle.service(self.now_s)
         for hook in self.step_hooks:
+            hook(self)
+        self.steps += 1
+        if self.steps >= self._next_due:
+            self._call_due()
+
+    def call_after(self, steps: int, hook: StepHook) -> None:
+        """Call ``hook(session)`` once, after ``steps`` more steps (at least one): for a hook
+        that has nothing to do at most steps (a recorder sending a batch every so many), a
+        step hook's call costs more than the step's count (0.15 us a step, 4% of a simulated
+        robot's step)."""
+        self._due.append((self.steps + max(steps, 1), hook))
+        self._due.sort(key=lambda due: due[0])
+        self._next_due = self._due[0][0]
+
+    def cancel_calls(self, hook: StepHook) -> None:
+        """Forget the calls of ``hook`` that :meth:`call_after` asked for."""
+        self._due = [due for due in self._due if due[1] != hook]
+        self._next_due = self._due[0][0] if self._due else math.inf
+
+    def _call_due(self) -> None:
+        while self._due and self._due[0][0] <= self.steps:
+            _, hook = self._due.pop(0)
+            self._next_due = self._due[0][0] if self._due else math.inf
             hook(self)
 
     def resync_clock(self) -> None:

@@ -95,6 +95,7 @@ class SessionRecorder:
         self._layout: Any = None
         self._polled: list[RobotStreams] = []  # robots without telemetry, polled each step
         self._every_step = False  # live, or robots to poll: look at every step
+        self._hooked: str | None = None  # how the session calls: "every" step, when "due"
         self._steps_left = batch_rows  # steps until the next batch is due
         self._area = Bounds()  # what the grid must cover (cm)
         self._grid: Grid | None = None
@@ -166,7 +167,7 @@ class SessionRecorder:
         self._send_blueprint()
         for entry in session.log:
             self._on_entry(entry)
-        session.step_hooks.append(self._on_step)
+        self._hook_steps()
         session.listeners.append(self._on_entry)
 
     def _add_robot(self, rid: int, handle: RobotHandle, *, send_blueprint: bool = True
@@ -176,6 +177,8 @@ class SessionRecorder:
         if robot.telemetry is None:
             self._polled.append(robot)
             self._every_step = True
+            if self._hooked == "due":
+                self._hook_steps()
         ent.log_robot_styles(self.rec, rid, robot.body_cm,
                              wheels=robot.telemetry is not None)
         if send_blueprint:
@@ -196,16 +199,37 @@ class SessionRecorder:
             self._clock_sim.append(now_s)
             self._clock_wall.append(time.time())
 
+    def _hook_steps(self) -> None:
+        """Have the session call the recorder: after every step when anything needs a look
+        each step (a live session, robots to poll: :meth:`_on_step`), else only when a batch
+        is due (:meth:`_on_due`, by ``Session.call_after``: a session not watched live whose
+        robots all keep telemetry, every simulated one, pays nothing a step). (A robot that
+        joins is picked up at its first log line, a layout that changes at the next look;
+        only the console, which is live, changes the layout.)"""
+        session = self.session
+        assert session is not None
+        if self._every_step:
+            if self._hooked == "due":
+                session.cancel_calls(self._on_due)
+            if self._hooked != "every":
+                session.step_hooks.append(self._on_step)
+            self._hooked = "every"
+        else:
+            session.call_after(self._steps_left, self._on_due)
+            self._hooked = "due"
+
     def _on_step(self, session: Session) -> None:
-        """After every session step: count it, and when a batch is due, or anything needs
-        a look each step (a live session, robots to poll), :meth:`_look`. Called 100 times a
-        simulated second: a session not watched live whose robots all keep telemetry (every
-        simulated one) pays a counter here. (A robot that joins is picked up at its first
-        log line, a layout that changes at the next look; only the console, which is live,
-        changes the layout.)"""
+        """After every session step (live, or robots to poll): count it and :meth:`_look`."""
         self._steps_left -= 1
-        if self._steps_left <= 0 or self._every_step:
-            self._look(session)
+        self._look(session)
+
+    def _on_due(self, session: Session) -> None:
+        """When a batch is due (a session not watched live): :meth:`_look`, which sends it,
+        and be called again at the next."""
+        self._steps_left = 0
+        self._look(session)
+        if not self._closed and self._hooked == "due":
+            session.call_after(self._steps_left, self._on_due)
 
     def _look(self, session: Session) -> None:
         """Poll robots without telemetry, pick up robots that joined and a new layout, send
@@ -345,6 +369,7 @@ class SessionRecorder:
                 self._closed = True
                 if self.session is not None:
                     _remove(self.session.step_hooks, self._on_step)
+                    self.session.cancel_calls(self._on_due)
                     _remove(self.session.listeners, self._on_entry)
                 try:
                     self.rec.flush(timeout_sec=CLOSE_FLUSH_S)
