@@ -26,7 +26,7 @@ import bisect
 import math
 import struct
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -123,15 +123,25 @@ class _ChangeLog:
 
     def at(self, first: int, n: int) -> np.ndarray:
         """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64 (new)."""
+        values, counts = self._entries(first, n)
+        return np.repeat(values, counts, axis=0)
+
+    def columns_at(self, first: int, n: int, which: Sequence[int]) -> list[np.ndarray]:
+        """Columns ``which`` of :meth:`at`, each (n,) float64 (new, contiguous)."""
+        values, counts = self._entries(first, n)
+        return [np.repeat(values[:, j], counts) for j in which]
+
+    def _entries(self, first: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The entries that hold for rows ``first`` .. ``first + n - 1``, (k, width), and
+        how many of those rows each holds for, (k,)."""
         rows = self.rows
         if not rows:  # nothing noted (rows appended to the inbox alone)
-            return np.full((n, self.width), np.nan)
+            return np.full((1, self.width), np.nan), np.array([n])
         k0 = max(bisect.bisect_right(rows, first) - 1, 0)
         k1 = max(bisect.bisect_left(rows, first + n), k0 + 1)  # the entries of the rows
         values = np.frombuffer(b"".join(self.values[k0:k1]), dtype=np.float64)
         starts = [max(row - first, 0) for row in rows[k0 + 1:k1]]
-        counts = np.diff([0, *starts, n])
-        return np.repeat(values.reshape(-1, self.width), counts, axis=0)
+        return values.reshape(-1, self.width), np.diff([0, *starts, n])
 
     def release(self, before: int) -> None:
         """Let go of the entries that hold only for rows before row ``before``."""
@@ -238,9 +248,11 @@ class Telemetry:
         self._seal()
         return self._rows()
 
-    def _parts(self, start: int) -> dict[str, np.ndarray]:
-        """The stored columns of the rows from ``start`` on, by name: views into three new
-        arrays, of the :data:`PER_TICK`, :data:`STATE` and :data:`SONAR` columns."""
+    def _parts(self, start: int, wanted: Collection[str] | None = None
+               ) -> dict[str, np.ndarray]:
+        """The stored columns of the rows from ``start`` on, by name: views into a new
+        array of the :data:`PER_TICK` columns, and new arrays of the :data:`STATE` and
+        :data:`SONAR` columns (of those ``wanted`` only, when given)."""
         self._seal()
         first = max(self._released, start)
         start = first - self._released
@@ -251,10 +263,15 @@ class Telemetry:
         per_tick = (np.concatenate(parts)[start - first_block * BLOCK_ROWS:] if parts
                     else np.empty((0, len(PER_TICK))))
         n = len(per_tick)
-        cols: dict[str, np.ndarray] = {}
-        for names, values in ((PER_TICK, per_tick), (STATE, self._state.at(first, n)),
-                              (SONAR, self._sonar.at(first, n))):
-            cols.update((name, values[:, j]) for j, name in enumerate(names))
+        cols: dict[str, np.ndarray] = {name: per_tick[:, j] for j, name in enumerate(PER_TICK)}
+        for names, log in ((STATE, self._state), (SONAR, self._sonar)):
+            if wanted is None:
+                values = log.at(first, n)
+                cols.update((name, values[:, j]) for j, name in enumerate(names))
+            else:
+                which = [j for j, name in enumerate(names) if name in wanted]
+                cols.update(zip([names[j] for j in which], log.columns_at(first, n, which),
+                                strict=True))
         return cols
 
     def stored(self, start: int = 0) -> np.ndarray:
@@ -335,7 +352,7 @@ class Telemetry:
         as views into new arrays of the rows: no copy each; the path pose and the target
         computed): the columns ``names`` (of :data:`COLUMNS`; all by default; a reader that
         needs neither the path pose nor the target is spared computing it)."""
-        cols = self._parts(start)
+        cols = self._parts(start, _needed(names))
         cols.update(self._derived(cols, names))
         return {name: cols[name] for name in names}
 
@@ -351,6 +368,17 @@ class Telemetry:
         other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
         other.contact_count = self.contact_count
         return other
+
+
+def _needed(names: Sequence[str]) -> set[str]:
+    """The stored columns that reading ``names`` of :data:`COLUMNS` takes: those of them
+    stored, and what the path pose and the target are computed from."""
+    needed = set(names) & set(STORED)
+    if set(names) & set(_PATH):
+        needed |= {"frame", "est_x_mm", "est_y_mm", "est_theta_rad"}
+    if set(names) & set(_TARGET):
+        needed |= {"aim_frame", "aim_x_mm", "aim_y_mm"}
+    return needed
 
 
 _pack = ROW.pack
