@@ -319,8 +319,9 @@ class SessionRecorder:
         if self._clock_sim:  # keep the newest clock pair for the next interpolation
             self._clock_sim[:] = self._clock_sim[-1:]
             self._clock_wall[:] = self._clock_wall[-1:]
-        if self.file is not None:
-            self.file.sync_soon()  # to disk beside the session: less to wait for at close
+        if self.file is not None and not self.live:  # a batch of MBs, to disk beside the
+            self.file.sync_soon()  # session: less to wait for at close (a live session's
+            # small batches the kernel writes back in its own time)
         self._last_flush_wall = time.monotonic()
         self._flush_cost_s = time.thread_time() - start
         self._steps_left = self._batch_steps()
