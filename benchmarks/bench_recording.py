@@ -97,18 +97,7 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None,
     in_rerun: list[float] = []  # per recorded run: the session thread's time in rerun's calls
 
     def timing_rerun(rec: Any) -> None:
-        spent = [0.0]
-        for name in ("send_columns", "log", "send_blueprint"):
-            call = getattr(rec, name)
-
-            def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
-                t = time.thread_time()
-                try:
-                    return _call(*args, **kwargs)
-                finally:
-                    spent[0] += time.thread_time() - t
-
-            setattr(rec, name, timed)
+        spent = _time_calls(rec, ("send_columns", "log", "send_blueprint"))
         in_rerun.append(0.0)
         rec.spent = spent
 
@@ -186,6 +175,25 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None,
     _print_tail(tails[1:])  # not the warm-up's
 
 
+def _time_calls(rec: Any, names: tuple[str, ...]) -> list[float]:
+    """Time the stream's methods ``names`` on the calling thread's CPU clock: the list
+    returned holds the seconds spent in them and the number of calls, as they go."""
+    spent = [0.0, 0.0]
+    for name in names:
+        call = getattr(rec, name)
+
+        def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
+            t = time.thread_time()
+            try:
+                return _call(*args, **kwargs)
+            finally:
+                spent[0] += time.thread_time() - t
+                spent[1] += 1
+
+        setattr(rec, name, timed)
+    return spent
+
+
 def _timing_close(recorder: Any, tail: dict[str, float]) -> None:
     """Note when close's parts end: the last batch sent (the session's thread), rerun's
     threads done with what was sent (``rec.flush``), the sinks closed (``disconnect``),
@@ -261,20 +269,8 @@ def send_path(laps: int, repeats: int, sizes: list[int]) -> None:
 
     def one(path: Path, batch_rows: int) -> tuple[float, float, int]:
         recorder = SessionRecorder.open(save=path)
-        spent = [0.0, 0.0]
         rec = recorder.rec
-        for name in ("send_columns", "log"):
-            call = getattr(rec, name)
-
-            def timed(*args: Any, _call: Any = call, **kwargs: Any) -> Any:
-                t = time.thread_time()
-                try:
-                    return _call(*args, **kwargs)
-                finally:
-                    spent[0] += time.thread_time() - t
-                    spent[1] += 1
-
-            setattr(rec, name, timed)
+        spent = _time_calls(rec, ("send_columns", "log"))
         tel = Telemetry()
         tel._frames = list(source.telemetry()._frames)  # the frames the rows number
         streams = RobotStreams(1, Handle(tel))
