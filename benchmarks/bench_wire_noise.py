@@ -142,6 +142,7 @@ class Outcome:
     false_alarms: int = 0
     false_kinds: Counter[str] = field(default_factory=Counter)
     rest_altered: int = 0
+    false_examples: list[str] = field(default_factory=list)
     forged: Counter[str] = field(default_factory=Counter)
     faults: dict[str, int] = field(default_factory=dict)
     examples: list[str] = field(default_factory=list)
@@ -287,6 +288,8 @@ def _compare(sent: list[c.Command], robot: CancelLog, out: Outcome) -> None:
         else:
             out.false_alarms += 1
             out.false_kinds[kind] += 1
+            if len(out.false_examples) < 3:
+                out.false_examples.append(f"{kind} at {t:.1f} s")
     out.lost_reported = sum(key in reported_keys for key in lost)
     out.lost_silent = len(lost) - out.lost_reported
     out.lost_examples = [(i, sent[i]) for i in aligned.lost
@@ -414,6 +417,7 @@ def report(o: Outcome) -> str:
     lines += [f"  e.g. {e}" for e in o.examples]
     lines += [f"  first {k} give-up: {v}" for k, v in sorted(o.give_up_examples.items())]
     lines += [f"  lost silently: #{i} {cmd}" for i, cmd in o.lost_examples]
+    lines += [f"  false alarm: {e}" for e in o.false_examples]
     return "\n".join(lines)
 
 

@@ -260,9 +260,12 @@ class Course:
 
     def at_rest(self, pose: Pose | None, path_pose: Pose | None = None) -> None:
         """The robot was seen at rest at ``pose`` (None: not known) and the check passed: the
-        pending work is done, and that pose is the new rest. With ``path_pose`` read there
-        too, an unknown path frame is learned from the two (within the wire's rounding)."""
-        self.rest = pose
+        pending work is done, and that pose is the new rest (with nothing pending that
+        moves it, a rest already known stays: a reply the 8-bit sum let through damaged
+        must not move it). With ``path_pose`` read there too, an unknown path frame is
+        learned from the two (within the wire's rounding)."""
+        if self.rest is None or self.checkable():
+            self.rest = pose
         self.pending.clear()
         self.path = False
         self.turn_rad = 0.0

@@ -113,3 +113,20 @@ def test_a_cancel_forged_into_the_count_read_of_a_run_ending_in_a_path_is_found_
             "commands (VELOCITY, SPIN, GO) delivered")):
         link.pose()
     assert robot.cancelled == cmds
+
+
+def test_a_damaged_reply_at_a_rest_with_nothing_pending_does_not_move_the_rest() -> None:
+    # seen at 5 % (seed 1, 6,018 s of line time): a GET at rest, nothing delivered since,
+    # arrived damaged with its 8-bit sum intact (x +8 mm, y +248 mm); the master took it as
+    # the new rest, and the SPINs after it "ended 2048 mm" from it: a false alarm
+    robot, line, link = held_to_its_frames()
+    robot.work_polls = 1
+    at = line.carried("to_master") + 10  # the second of the two GETs that read the state
+    line.script(Edit("to_master", at=at + 1, action="replace", value=0x08),
+                Edit("to_master", at=at + 3, action="replace", value=0xF8))
+    link.state()
+    assert link.ledger.course.rest == pytest.approx((200.0, 100.0, math.radians(10.0)))
+    link.deliver([c.Spin(math.radians(30.0))])
+    line.sleep(0.1)
+    link.pose()  # the SPIN ends where it should: no alarm
+    assert link.ledger.course.pending == [] and robot.cancelled == []
