@@ -146,7 +146,7 @@ class Feeder:
                 return 0
         room, count0 = self._room(refresh)
         k = min(len(self.outbox), room, self.batch)
-        if k == 0:
+        if k == 0 or self.link.ledger.course.doubt:  # (that read may have seen a 'C')
             return 0
         batch = [self.outbox[i] for i in range(k)]
         try:

@@ -130,3 +130,16 @@ def test_a_damaged_reply_at_a_rest_with_nothing_pending_does_not_move_the_rest()
     line.sleep(0.1)
     link.pose()  # the SPIN ends where it should: no alarm
     assert link.ledger.course.pending == [] and robot.cancelled == []
+
+
+def test_a_c_seen_by_the_feeder_s_own_room_read_holds_the_batch_back_without_a_report(
+        ) -> None:
+    robot, line, link = held_to_its_frames()
+    feeder = Feeder(link)
+    feeder.outbox.extend(TWO_GOS)
+    assert feeder.step() == 2
+    feeder.outbox.append(c.Spin(math.radians(20.0)))
+    line.script(Edit("to_master", at=line.carried("to_master"), action="insert",
+                     value=CANCEL))  # in front of the echo of the GET that reads the room
+    assert feeder.step(refresh=True) == 0  # it used to go on and report the 'C'
+    assert link.ledger.course.doubt and feeder.pending() == 1 and robot.accepted == 3
