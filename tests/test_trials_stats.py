@@ -12,7 +12,8 @@ from trials.batch import Job, run_jobs
 from trials.measure import end_errors, relative_end_pose
 from trials.paper import PAPER_ORDER, cells, order_agrees
 from trials.seeds import run_rng
-from trials.stats import describe, rounded, t_975
+from trials.simrun import RunResult
+from trials.stats import describe, rounded, runs_frame, summarize, summarize_results, t_975
 
 
 def test_describe_gives_signed_mean_sample_std_abs_mean_rms_max_and_t_interval():
@@ -24,6 +25,58 @@ def test_describe_gives_signed_mean_sample_std_abs_mean_rms_max_and_t_interval()
     assert d["max"] == pytest.approx(2.0)
     half = 3.1824 * d["std"] / 2.0
     assert d["ci95"] == pytest.approx([1.0 - half, 1.0 + half])
+
+
+def test_describe_gives_pandas_numbers_bit_for_bit_without_pandas():
+    import pandas as pd
+
+    rng = np.random.default_rng(7)
+    for size in (1, 2, 3, 30, 120, 1001):
+        values = rng.normal(0.3, 2.0, size) * rng.choice([1e-3, 1.0, 1e3])
+        values[rng.random(size) < 0.1] = np.nan  # left out, as pandas' dropna leaves them
+        s = pd.Series(values).dropna()
+        got = describe(values)
+        if not s.size:
+            assert math.isnan(got["mean"])
+            continue
+        want = {"mean": float(s.mean()), "std": float(s.std(ddof=1)),
+                "mae": float(s.abs().mean()), "rms": math.sqrt((s * s).mean()),
+                "max": float(s.abs().max())}
+        for key, value in want.items():
+            assert got[key] == value or (math.isnan(got[key]) and math.isnan(value)), (
+                size, key)
+    assert describe(pd.Series([1.0, np.nan, 3.0])) == describe([1.0, 3.0])
+
+
+def _same(a, b):
+    """Equal, NaN equal to NaN (summaries of failed maneuvers hold NaN)."""
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (math.isnan(a) and math.isnan(b))
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return type(a) is type(b) and a == b
+
+
+def test_a_summary_of_runs_is_the_summary_of_their_frame():
+    prof = load_profile("paper")
+    runs = [r for rs in run_jobs([Job("s", prof, "straight", 4, 3),
+                                  Job("u", prof, "u-turn", 3, 3)]).values() for r in rs]
+    pose = (0.0, 0.0, 0.0)
+    nan = math.nan
+    runs += [  # a run given up, one that hit an obstacle, a maneuver with no finished run
+        RunResult("straight", 4, 3, nan, nan, nan, pose, pose, 9.0, failure="never rested"),
+        RunResult("u-turn", 3, 3, nan, nan, nan, pose, pose, 2.0, failure="ERROR: contact",
+                  contact=(10.0, 20.0)),
+        RunResult("lane-change", 0, 3, nan, nan, nan, pose, pose, 1.0, failure="no rest")]
+    for order in (None, ["u-turn", "lane-change", "straight", "left-turn"]):
+        got = summarize_results(runs, order)
+        assert _same(got, summarize(runs_frame(runs), order))
+    assert got["u-turn"]["collisions"] == 1 and got["u-turn"]["n"] == 3
+    assert got["straight"]["failed"] == [{"run": 4, "reason": "never rested"}]
+    assert got["lane-change"]["n"] == 0 and math.isnan(got["lane-change"]["x_e_cm"]["mean"])
+    assert got["left-turn"]["n"] == 0
 
 
 def test_t_quantiles_match_the_table_and_approach_the_normal():

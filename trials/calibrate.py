@@ -45,7 +45,7 @@ from trials.fitmodel import (
 from trials.maneuvers import MANEUVER_NAMES
 from trials.paper import PAPER_ORDER, cells
 from trials.plausible import BOUNDS
-from trials.stats import ERRORS, runs_frame, summarize
+from trials.stats import ERRORS, summarize_results
 from trials.wearplan import trial_driven
 
 DATA_SEEDS: tuple[int, ...] = (100, 101, 102, 103)
@@ -80,8 +80,8 @@ def evaluate(profile: RobotProfile, n: int = 30, seed: int = 0,
              ) -> tuple[float, dict[str, Any]]:
     """(objective, summary) of the four maneuvers on ``profile``: the trial of ``seed``."""
     results = run_jobs(trial_jobs(profile, n, seed), pool=pool, engine=engine)
-    frame = runs_frame([r for name in MANEUVER_NAMES for r in results[name]])
-    summary = summarize(frame, MANEUVER_NAMES)
+    summary = summarize_results([r for name in MANEUVER_NAMES for r in results[name]],
+                                MANEUVER_NAMES)
     logs = np.array([math.log(max(c["ours"], 1e-12) / c["paper"]) for c in cells(summary)])
     return log_score(logs), summary
 
@@ -170,9 +170,8 @@ def summary_of(results: Runs, k: int, seeds: Seeds) -> dict[str, Any]:
     (the same runs, so the same numbers); of several seeds, the summary of all their runs
     pooled (each maneuver's runs of every seed as one sample)."""
     seeds = (seeds,) if isinstance(seeds, int) else tuple(seeds)
-    frame = runs_frame([r for name in MANEUVER_NAMES for s in seeds
-                        for r in results[f"{k}:{s}:{name}"]])
-    return summarize(frame, MANEUVER_NAMES)
+    return summarize_results([r for name in MANEUVER_NAMES for s in seeds
+                              for r in results[f"{k}:{s}:{name}"]], MANEUVER_NAMES)
 
 
 def sensitivities(profile: RobotProfile, n: int, seed: Seeds, pool: ProcessPoolExecutor | None,

@@ -1,4 +1,6 @@
-"""Statistics of repeated runs, as in paper Table 2 and a little more (pandas, imported lazily).
+"""Statistics of repeated runs, as in paper Table 2 and a little more: a run table as a pandas
+frame (:func:`runs_frame`, pandas imported lazily), and the summaries of a frame or of the runs
+themselves (:func:`summarize`, :func:`summarize_results`: numpy, the same numbers).
 
 For each maneuver and each error (x_e_cm, y_e_cm, theta_e_deg): the mean and the sample
 standard deviation (ddof=1) of the signed error, the mean absolute error, the RMS, the largest
@@ -16,6 +18,7 @@ from robot.units import mm_to_cm, rad_to_deg
 from trials.simrun import RunResult
 
 if TYPE_CHECKING:
+    import numpy as np
     import pandas as pd
 
 ERRORS: tuple[str, ...] = ("x_e_cm", "y_e_cm", "theta_e_deg")
@@ -79,22 +82,26 @@ def runs_frame(runs: Sequence[RunResult]) -> pd.DataFrame:
 
 
 def describe(values: Any) -> dict[str, Any]:
-    """The measures of one error column (a pandas Series or array): floats, ci95 a
-    [low, high] pair; std and ci95 are NaN for fewer than two values."""
-    import pandas as pd
+    """The measures of one error column (an array, a list or a pandas Series; NaN values left
+    out): floats, ci95 a [low, high] pair; std and ci95 are NaN for fewer than two values.
+    numpy throughout, bit for bit what pandas' ``Series.mean``, ``std`` and ``abs`` give
+    (tests/test_trials_stats.py): a summary needs no pandas."""
+    import numpy as np
 
-    s = pd.Series(values, dtype="float64").dropna()
-    n = int(s.size)
+    v = np.asarray(values, dtype=np.float64)
+    v = v[~np.isnan(v)]
+    n = int(v.size)
     if n == 0:
         nan = math.nan
         return {"mean": nan, "std": nan, "mae": nan, "rms": nan, "max": nan,
                 "ci95": [nan, nan]}
-    mean = float(s.mean())
-    std = float(s.std(ddof=1)) if n > 1 else math.nan
+    mean = float(v.sum() / n)
+    std = float(np.sqrt(((mean - v) ** 2).sum() / (n - 1))) if n > 1 else math.nan
     half = t_975(n - 1) * std / math.sqrt(n) if n > 1 else math.nan
+    magnitude = np.abs(v)
     return {
-        "mean": mean, "std": std, "mae": float(s.abs().mean()),
-        "rms": float(math.sqrt((s * s).mean())), "max": float(s.abs().max()),
+        "mean": mean, "std": std, "mae": float(magnitude.sum() / n),
+        "rms": float(math.sqrt((v * v).sum() / n)), "max": float(magnitude.max()),
         "ci95": [mean - half, mean + half],
     }
 
@@ -104,21 +111,53 @@ def summarize(frame: pd.DataFrame, order: Sequence[str] | None = None) -> dict[s
     "x_e_cm": {measures}, "y_e_cm": ..., "theta_e_deg": ...}}`` in ``order`` (default:
     first appearance in the frame): ``n`` counts the finished runs, the statistics are
     theirs, ``failed`` lists the runs that could not finish and ``collisions`` counts the
-    runs whose body hit an obstacle (each of them is among the failed)."""
-    names = list(order) if order is not None else list(frame["maneuver"].unique())
+    runs whose body hit an obstacle (each of them is among the failed). A frame without a
+    ``failure`` column has no failed runs, one without ``contact_x_cm`` no collisions."""
+    import numpy as np
+
+    rows = len(frame)
+    return _summary(
+        frame["maneuver"].to_numpy(dtype=object), frame["run"].to_numpy(),
+        (frame["failure"].to_numpy(dtype=object) if "failure" in frame
+         else np.full(rows, "", dtype=object)),
+        (frame["contact_x_cm"].notna().to_numpy() if "contact_x_cm" in frame
+         else np.zeros(rows, dtype=bool)),
+        {col: frame[col].to_numpy(dtype=np.float64) for col in ERRORS}, order)
+
+
+def summarize_results(runs: Sequence[RunResult], order: Sequence[str] | None = None
+                      ) -> dict[str, Any]:
+    """:func:`summarize` of ``runs_frame(runs)``, the same numbers, from the runs themselves
+    (no frame, no pandas: what the fit and the judge take of each trial)."""
+    import numpy as np
+
+    return _summary(
+        np.array([r.maneuver for r in runs], dtype=object), np.array([r.run for r in runs]),
+        np.array([r.failure or "" for r in runs], dtype=object),
+        np.array([r.contact is not None for r in runs], dtype=bool),
+        {col: np.array([getattr(r, col) for r in runs], dtype=np.float64) for col in ERRORS},
+        order)
+
+
+def _summary(maneuvers: np.ndarray, runs: np.ndarray, failures: np.ndarray,
+             contacts: np.ndarray, errors: dict[str, np.ndarray],
+             order: Sequence[str] | None) -> dict[str, Any]:
+    """:func:`summarize` of runs given as columns, one value per run: the maneuver, the run
+    number, why it failed ("" for a finished run), whether its body hit an obstacle, and
+    each of :data:`ERRORS`."""
+    names = list(order) if order is not None else list(dict.fromkeys(maneuvers.tolist()))
     out: dict[str, Any] = {}
     for name in names:
-        part = frame[frame["maneuver"] == name]
-        failed = part[part["failure"] != ""] if "failure" in part else part.iloc[:0]
-        done = part.drop(failed.index)
+        part = maneuvers == name
+        failed = part & (failures != "")
+        done = part & ~failed
         entry: dict[str, Any] = {
-            "n": len(done),
+            "n": int(done.sum()),
             "failed": [{"run": int(r), "reason": str(why)}
-                       for r, why in zip(failed["run"], failed["failure"], strict=True)],
-            "collisions": int(part["contact_x_cm"].notna().sum()) if "contact_x_cm" in part
-            else 0}
+                       for r, why in zip(runs[failed], failures[failed], strict=True)],
+            "collisions": int((part & contacts).sum())}
         for col in ERRORS:
-            entry[col] = describe(done[col])
+            entry[col] = describe(errors[col][done])
         out[name] = entry
     return out
 
