@@ -1,6 +1,7 @@
 """Trial speed, the scalar engine beside the batch engine (the lockstep kernel) in one run:
 
     python benchmarks/bench_trials.py [--sizes 30,300,3000,10000] [--skip-cli] [--fit]
+    python benchmarks/bench_trials.py --search OLD_CHECKOUT [--repeats 7]
 
 1. Runs per second of lane-change trials (paper profile, telemetry off) at each size, on the
    scalar engine (a process pool of SimRobots) and on the batch engine, with the statistics
@@ -13,6 +14,14 @@
    times faster), wall seconds and the CPU seconds of it and its workers.
 
 Each figure is one measurement; the load average is printed (the machine is shared).
+
+With --search, only the fit's model search, this checkout's against OLD_CHECKOUT's (a
+directory with trials/fitmodel.py and trials/neldermead.py, e.g. `git worktree add /tmp/old
+REV`), alternated in one process: `search_many` of the fit's first round on its real model
+(the paper profile's sensitivities, 60 starts; its halves on the pool), one half's
+`nelder_mead_many` (30 starts, 300 iterations) and the polish (1 start, 400 iterations) in
+this process; medians of --repeats, the old/new ratios, and whether both found the same
+points and values to the bit.
 """
 
 from __future__ import annotations
@@ -20,11 +29,13 @@ from __future__ import annotations
 import argparse
 import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import ModuleType
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -68,12 +79,88 @@ def lane_changes(n: int, engine: str) -> tuple[float, float, float, dict]:
     return t2 - t0, t2 - t1, (c2 - c0) + workers, summary
 
 
+def old_modules(checkout: Path) -> ModuleType:
+    """OLD_CHECKOUT's trials/fitmodel.py as module ``bench_old_fitmodel``, its import of
+    trials/neldermead.py pointed at that checkout's (``bench_old_neldermead``); both in
+    sys.modules before the pool forks, so that its workers unpickle them."""
+    def load(name: str, path: Path, *replace: tuple[str, str]) -> ModuleType:
+        if not path.is_file():
+            raise SystemExit(f"--search {checkout}: no {path.relative_to(checkout)} there")
+        text = path.read_text()
+        for old, new in replace:
+            text = text.replace(old, new)
+        module = ModuleType(name)
+        sys.modules[name] = module
+        exec(compile(text, str(path), "exec"), module.__dict__)
+        return module
+
+    load("bench_old_neldermead", checkout / "trials" / "neldermead.py")
+    return load("bench_old_fitmodel", checkout / "trials" / "fitmodel.py",
+                ("from trials.neldermead import", "from bench_old_neldermead import"))
+
+
+def search_ab(checkout: Path, repeats: int) -> None:
+    """The fit's first-round search, OLD_CHECKOUT's code against this one's (module
+    docstring)."""
+    import numpy as np
+
+    import trials.fitmodel as new
+    from robot.profile import load_profile
+    from trials.batch import make_pool
+    from trials.calibrate import DATA_SEEDS, sensitivities
+    from trials.plausible import BOUNDS
+
+    codes = {"old": old_modules(checkout), "new": new}
+    params = new.PARAMS
+    rng = np.random.default_rng(1)  # the fit's first round's starts (fit_seed 1)
+    candidates = [rng.uniform(-3.0, 3.0, len(params)) for _ in range(60)]
+    times: dict[str, dict[str, list[float]]] = {part: {"old": [], "new": []}
+                                                for part in ("search", "half", "polish")}
+    found: dict[str, set[bytes]] = {part: set() for part in times}
+    with make_pool() as pool:
+        base, grads = sensitivities(load_profile("paper"), 30, DATA_SEEDS, pool, params,
+                                    "batch")
+        print(f"cores usable: {len(os.sched_getaffinity(0))}; load average "
+              f"{os.getloadavg()[0]:.2f} at start; the fit's first round: "
+              f"{len(candidates)} starts, {len(params)} parameters, {base.shape[1]} runs "
+              "of each maneuver")
+        for r in range(repeats):
+            for name in ("old", "new") if r % 2 == 0 else ("new", "old"):
+                code = codes[name]
+                model = code.LinearModel(base, grads, np.zeros_like(base), BOUNDS, params)
+                t0 = time.perf_counter()
+                z, value = code.search_many(model, candidates, pool)
+                t1 = time.perf_counter()
+                half, half_values = code.nelder_mead_many(model, np.array(candidates[:30]),
+                                                          0.5, 300)
+                t2 = time.perf_counter()
+                polished, polished_value = code.nelder_mead_many(model, z[None], 0.1, 400)
+                t3 = time.perf_counter()
+                for part, took, got in (("search", t1 - t0, (z, np.float64(value))),
+                                        ("half", t2 - t1, (half, half_values)),
+                                        ("polish", t3 - t2, (polished, polished_value))):
+                    times[part][name].append(took)
+                    found[part].add(b"".join(np.asarray(g).tobytes() for g in got))
+    for part, label in (("search", "search_many (halves on the pool, then the polish)"),
+                        ("half", "one half's nelder_mead_many, in process"),
+                        ("polish", "the polish, in process")):
+        old_s, new_s = (statistics.median(times[part][n]) for n in ("old", "new"))
+        print(f"{label}: old {old_s * 1e3:.1f} ms, new {new_s * 1e3:.1f} ms: "
+              f"x{old_s / new_s:.2f}; the same points and values: {len(found[part]) == 1}")
+    print(f"load average {os.getloadavg()[0]:.2f} at end")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="30,300,3000,10000")
     ap.add_argument("--skip-cli", action="store_true")
     ap.add_argument("--fit", action="store_true")
+    ap.add_argument("--search", type=Path, metavar="OLD_CHECKOUT")
+    ap.add_argument("--repeats", type=int, default=7)
     args = ap.parse_args()
+    if args.search is not None:
+        search_ab(args.search.resolve(), args.repeats)
+        return 0
     import pandas  # noqa: F401  (imported before the clocks: not part of the statistics)
 
     from trials.stats import rounded

@@ -154,8 +154,8 @@ def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
     from trials.neldermead import nelder_mead_many
 
     rng = np.random.default_rng(4)
-    base = rng.standard_normal((4, 6, 3)) * 0.3
-    grads = rng.standard_normal((len(PARAMS), 4, 6, 3)) * 0.3
+    base = rng.standard_normal((4, 12, 3)) * 0.3
+    grads = rng.standard_normal((len(PARAMS), 4, 12, 3)) * 0.3
     model = LinearModel(base, grads, np.zeros_like(base), BOUNDS, PARAMS)
 
     def one(z):
@@ -167,6 +167,23 @@ def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
         for z, x, v in zip(batch, found, values, strict=True):
             want_x, want_v = nelder_mead(one, z, 0.5, 60, lambda _s: None)
             assert np.array_equal(x, want_x) and v == want_v
+
+
+def test_the_objective_of_many_sets_and_of_many_model_points_is_each_ones_own_bit_for_bit():
+    from trials.fitmodel import CHUNK_POINTS, LinearModel, cell_objectives
+
+    rng = np.random.default_rng(7)
+    sets = rng.standard_normal((5, 4, 40, 3)) * 0.4  # 40 runs: numpy's pairwise sums differ
+    assert [cell_objective(s) for s in sets] == cell_objectives(sets).tolist()
+    base = rng.standard_normal((4, 40, 3)) * 0.3
+    grads = rng.standard_normal((len(PARAMS), 4, 40, 3)) * 0.3
+    correction = rng.standard_normal((4, 40, 3)) * 0.01
+    model = LinearModel(base, grads, correction, BOUNDS, PARAMS)
+    for k in (1, 3, 30, CHUNK_POINTS + 5):  # the last one in two parts
+        z = rng.uniform(-3.0, 3.0, (k, len(PARAMS)))
+        alone = [cell_objective(base + correction + np.tensordot(
+            _values(p, BOUNDS, PARAMS), grads, axes=1)) for p in z]
+        assert model(z).tolist() == alone
 
 
 def test_the_fit_is_the_same_on_the_scalar_and_the_batch_engine():

@@ -72,65 +72,106 @@ def cell_objective(errors: np.ndarray) -> float:
 def cell_objectives(errors: np.ndarray) -> np.ndarray:
     """:func:`cell_objective` of each of B sets of per-run errors, shape (B, 4, n, 3), bit
     for bit what each set alone gives."""
-    return _objectives_by_run(np.ascontiguousarray(errors.transpose(2, 0, 1, 3)))
+    count, maneuvers, n, axes = errors.shape
+    work = np.empty((2, n, maneuvers * axes, count))
+    np.copyto(work[1], errors.transpose(2, 1, 3, 0).reshape(n, -1, count))
+    return _objectives_of(work)
 
 
 _LOG_MARGIN = math.log(OUT_MARGIN)
 
 
-def _objectives_by_run(errors: np.ndarray) -> np.ndarray:
-    """:func:`cell_objectives` of errors laid out run first, (n, B, 4, 3): numpy's mean and
-    sample std written out (sums over the runs in run order, then a division, as numpy sums
-    along an outer axis), so that each value is what one set alone gives, bit for bit."""
-    n, count = errors.shape[0], errors.shape[1]
-    ours = np.empty((count, 2, *errors.shape[2:]))  # (B, mean |e| and std, 4, 3)
-    np.divide(np.add.reduce(np.abs(errors), axis=0), n, out=ours[:, 0])
-    dev = errors - np.add.reduce(errors, axis=0) / n
-    np.multiply(dev, dev, out=dev)
-    np.sqrt(np.add.reduce(dev, axis=0) / (n - 1), out=ours[:, 1])
-    logs = np.log(np.maximum(ours, 1e-12) / _PAPER).reshape(count, -1)
-    excess = np.minimum(np.maximum(np.abs(logs) - _LOG_MARGIN, 0.0), OUT_CAP)  # clip
-    np.multiply(logs, logs, out=logs)
-    np.multiply(excess, excess, out=excess)
-    return logs.sum(axis=1) + OUT_WEIGHT * excess.sum(axis=1)
-
-
 class LinearModel:
     """The objective of the linear model of every run's errors, for many search points z
     at once (:func:`fit`): errors = base + correction + sum_p value_p(z) * gradient_p.
-    Each point's value is what the model gives it alone (one BLAS product per point, the
-    one ``np.tensordot`` makes; with the gradients' columns in run-first order, which gives
-    every product the same bits), so a many-start search is the one-start search repeated."""
+    Each point's value is what the model gives it alone: one BLAS matrix-vector product per
+    point, the one ``np.tensordot`` makes (with the gradients' columns in run-first order,
+    which gives every product the same bits), made by one stacked ``np.matmul`` (a gemv per
+    point, not a gemm, which would give other bits); so a many-start search is the one-start
+    search repeated. The products go straight into a buffer laid out (runs, 12 cells, k
+    points), kept from call to call, over which the sums over the runs are taken in run
+    order as ``np.mean`` and ``np.std`` take them."""
 
     def __init__(self, base: np.ndarray, grads: np.ndarray, correction: np.ndarray,
                  bounds: dict[str, tuple[float, float]], params: Sequence[str]) -> None:
         self.base, self.grads, self.bounds, self.params = (base + correction, grads, bounds,
                                                            params)
-        self._fixed = np.ascontiguousarray(self.base.transpose(1, 0, 2))[:, None]
-        n = base.shape[1]
+        self._fixed = np.ascontiguousarray(self.base.transpose(1, 0, 2)).reshape(1, -1)
         self._grads = np.ascontiguousarray(grads.transpose(0, 2, 1, 3)).reshape(len(params),
                                                                                -1)
-        self._shape = (n, base.shape[0], base.shape[2])
+        self._cells = base.shape[0] * base.shape[2]
         self._steps = np.array([STEP[p] for p in params])
-        self._signed = np.array([p in SIGNED for p in params])
+        self._unsigned = np.array([p not in SIGNED for p in params])
         self._low = np.array([bounds[p][0] for p in params])
         self._high = np.array([bounds[p][1] for p in params])
+        self._room = 0
+        self._work = np.empty(0)
+
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled (for a pool's worker) without the buffers."""
+        return {**self.__dict__, "_room": 0, "_work": np.empty(0)}
 
     def values(self, z: np.ndarray) -> np.ndarray:
         """:func:`_values` of each row of ``z`` (k, P)."""
         v = self._steps * z
-        v = np.where(self._signed, v, np.abs(v))
-        return np.minimum(np.maximum(v, self._low), self._high)
+        np.absolute(v, out=v, where=self._unsigned)
+        np.maximum(v, self._low, out=v)
+        return np.minimum(v, self._high, out=v)
 
     def __call__(self, z: np.ndarray) -> np.ndarray:
         """Objective of each row of ``z`` (k, P); (k,)."""
+        if len(z) > CHUNK_POINTS:
+            return np.concatenate([self(z[i:i + CHUNK_POINTS])
+                                   for i in range(0, len(z), CHUNK_POINTS)])
         v = self.values(z)
-        terms = np.empty((len(v), 1, self._grads.shape[1]))
-        dot, grads = np.dot, self._grads
-        for i in range(len(v)):
-            dot(v[i:i + 1], grads, terms[i])
-        by_run = terms.reshape(len(v), *self._shape).transpose(1, 0, 2, 3)
-        return _objectives_by_run(np.add(self._fixed, by_run, order="C"))
+        k, m = len(v), self._fixed.shape[1]
+        if k > self._room:
+            self._room, self._work = k, np.empty(2 * k * m)
+        work = self._work[:2 * k * m]
+        terms = work[:k * m].reshape(k, m)  # then the spare half of ``work``
+        np.matmul(v[:, None, :], self._grads, out=terms[:, None, :])
+        np.add(terms, self._fixed, out=terms)
+        n = m // self._cells
+        work = work.reshape(2, n, self._cells, k)
+        np.copyto(work[1], terms.T.reshape(n, self._cells, k))
+        return _objectives_of(work)
+
+
+CHUNK_POINTS = 64
+"""A call of more points is made in parts of this many (the buffers stay in the cache)."""
+
+
+def _objectives_of(work: np.ndarray) -> np.ndarray:
+    """:func:`cell_objectives` of errors laid out (n runs, 12 cells, B sets) in ``work[1]``
+    of ``work`` (2, n, 12, B), worked in ``work[0]``: (B,). numpy's mean and sample std
+    written out, each a sum over the runs in run order (numpy sums along an outer axis so,
+    as ``np.mean(axis=1)`` of one set's (4, n, 3) does), then a division; the 24 cells of
+    each set summed as ``log_score`` sums them (numpy's pairwise sum of 24 contiguous
+    values). So each value is what one set alone gives, bit for bit."""
+    _, n, cells, count = work.shape
+    spare, errors = work
+    np.absolute(errors, out=spare)
+    ours = np.add.reduce(work, axis=1)  # (sums of |e| and of e, 12, B), in run order
+    np.divide(ours, n, out=ours)  # mean |e| and mean e
+    np.subtract(errors, ours[1], out=spare)
+    np.multiply(spare, spare, out=spare)
+    np.divide(np.add.reduce(spare, axis=0), n - 1, out=ours[1])
+    np.sqrt(ours[1], out=ours[1])  # (mean |e| and std, 12, B)
+    np.maximum(ours, 1e-12, out=ours)
+    np.divide(ours, _PAPER_CELLS, out=ours)
+    both = np.empty((count, 2, 2 * cells))  # (B, log ratios and their excess, 24 cells)
+    logs, excess = both[:, 0], both[:, 1]
+    np.log(ours.reshape(2 * cells, count).T, out=logs)
+    np.absolute(logs, out=excess)
+    np.subtract(excess, _LOG_MARGIN, out=excess)
+    np.maximum(excess, 0.0, out=excess)
+    np.minimum(excess, OUT_CAP, out=excess)  # the clip of log_score
+    np.multiply(both, both, out=both)
+    sums = np.add.reduce(both, axis=2)  # each over its 24 cells as log_score sums them
+    return sums[:, 0] + OUT_WEIGHT * sums[:, 1]
+
+
+_PAPER_CELLS = _PAPER.reshape(2, -1, 1)
 
 
 def search_many(model: LinearModel, candidates: list[np.ndarray],

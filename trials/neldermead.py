@@ -27,56 +27,62 @@ then only the expansions and contractions that the starts take."""
 def nelder_mead_many(f: BatchObjective, starts: np.ndarray, step: float, iters: int
                      ) -> tuple[np.ndarray, np.ndarray]:
     """Minimise ``f`` from each row of ``starts`` (B, dim); returns (best points (B, dim),
-    their values (B,)), each what ``nelder_mead(f, starts[b], step, iters)`` returns."""
+    their values (B,)), each what ``nelder_mead(f, starts[b], step, iters)`` returns.
+
+    The simplices are held vertex first, (dim + 1, B, dim), so that the centroid is a sum
+    over the outer axis (in vertex order, as ``np.mean`` of one simplex sums it)."""
     n_starts, dim = starts.shape
-    simplex = np.concatenate([starts[:, None, :],
-                              starts[:, None, :] + (step * np.eye(dim))[None]], axis=1)
-    values = f(simplex.reshape(-1, dim)).reshape(n_starts, dim + 1)
-    rows = np.arange(n_starts)[:, None]
+    simplex = np.concatenate([starts[None], starts[None] + (step * np.eye(dim))[:, None]])
+    values = np.ascontiguousarray(
+        f(simplex.reshape(-1, dim)).reshape(dim + 1, n_starts).T)  # (B, dim + 1)
+    each = np.arange(n_starts)
+    # the moves of every start, in rows: expanded, reflected, contracted, the worst point
+    moves = np.empty((4, n_starts, dim))
+    expanded, reflected, contracted, worst = moves
+    outcomes = np.empty((4, n_starts))  # their values
+    f_expanded, f_reflected, f_contracted, f_worst = outcomes
     for _ in range(iters):
-        order = np.argsort(values, axis=1)  # take_along_axis's picks, indexed directly
-        simplex = simplex[rows, order]
-        values = values[rows, order]
-        centroid = np.add.reduce(simplex[:, :-1, :], axis=1) / dim
-        worst = simplex[:, -1, :]
-        reflected = centroid + (centroid - worst)
-        expanded = centroid + 2.0 * (centroid - worst)
-        contracted = centroid + 0.5 * (worst - centroid)
+        order = np.argsort(values, axis=1)  # (B, dim + 1)
+        values = values[each[:, None], order]
+        simplex = simplex.reshape(-1, dim).take((order.T * n_starts + each).ravel(), axis=0
+                                                ).reshape(dim + 1, n_starts, dim)
+        centroid = np.add.reduce(simplex[:-1], axis=0) / dim
+        np.copyto(worst, simplex[-1])
+        np.subtract(centroid, worst, out=expanded)  # centroid - worst, for the next two
+        np.add(centroid, expanded, out=reflected)
+        np.multiply(2.0, expanded, out=expanded)
+        np.add(centroid, expanded, out=expanded)
+        np.subtract(worst, centroid, out=contracted)
+        np.multiply(0.5, contracted, out=contracted)
+        np.add(centroid, contracted, out=contracted)
+        f_worst[:] = values[:, -1]
         if n_starts <= SPECULATE_UP_TO:
             # the three candidates in one call (a value depends on its point only, so
             # evaluating one a start does not take changes nothing)
-            f_reflected, f_expanded, f_contracted = f(
-                np.concatenate((reflected, expanded, contracted))).reshape(3, n_starts)
+            outcomes[:3] = f(moves[:3].reshape(-1, dim)).reshape(3, n_starts)
+            grow = f_reflected < values[:, 0]
+            shrink_in = ~grow & ~(f_reflected < values[:, -2])
         else:  # reflect, then only the expansions and contractions the starts take
-            f_reflected = f(reflected)
-            f_expanded = np.full(n_starts, np.inf)
-            f_contracted = np.full(n_starts, np.inf)
+            f_reflected[:] = f(reflected)
             grow = f_reflected < values[:, 0]
             shrink_in = ~grow & ~(f_reflected < values[:, -2])
             g, c = np.flatnonzero(grow), np.flatnonzero(shrink_in)
             if len(g) + len(c):
                 both = f(np.concatenate((expanded[g], contracted[c])))
                 f_expanded[g], f_contracted[c] = both[:len(g)], both[len(g):]
-        expand = f_reflected < values[:, 0]
-        accept = ~expand & (f_reflected < values[:, -2])
-        better = f_expanded < f_reflected
-        contract = ~expand & ~accept & (f_contracted < values[:, -1])
-        shrink = np.flatnonzero(~expand & ~accept & ~contract)
-        new_x = np.where((expand & better)[:, None], expanded, worst)
-        new_x = np.where(((expand & ~better) | accept)[:, None], reflected, new_x)
-        new_x = np.where(contract[:, None], contracted, new_x)
-        new_v = np.where(expand & better, f_expanded, values[:, -1])
-        new_v = np.where((expand & ~better) | accept, f_reflected, new_v)
-        new_v = np.where(contract, f_contracted, new_v)
-        simplex[:, -1, :] = new_x
-        values[:, -1] = new_v
+        # which move each start takes: 0 expand, 1 reflect, 2 contract, 3 shrink
+        move = np.where(grow, np.where(f_expanded < f_reflected, 0, 1),
+                        np.where(shrink_in, np.where(f_contracted < values[:, -1], 2, 3), 1))
+        simplex[-1] = moves[move, each]
+        values[:, -1] = outcomes[move, each]
+        shrink = np.flatnonzero(move == 3)
         if len(shrink):
-            best = simplex[shrink, :1, :]
-            moved = best + 0.5 * (simplex[shrink, 1:, :] - best)
-            simplex[shrink, 1:, :] = moved
-            values[shrink, 1:] = f(moved.reshape(-1, dim)).reshape(len(shrink), dim)
+            best = simplex[:1, shrink]
+            moved = best + 0.5 * (simplex[1:, shrink] - best)
+            simplex[1:, shrink] = moved
+            values[shrink, 1:] = f(moved.reshape(-1, dim)).reshape(dim, len(shrink)).T
     pick = np.argmin(values, axis=1)
-    return simplex[rows[:, 0], pick], values[rows[:, 0], pick]
+    return simplex[pick, each], values[each, pick]
 
 
 def nelder_mead(f: Callable[[np.ndarray], float], x0: np.ndarray, step: float, iters: int,
