@@ -23,28 +23,31 @@ def py_max(a: np.ndarray | float, b: np.ndarray | float) -> np.ndarray:
 
 
 def wrap_angle(theta_rad: np.ndarray) -> np.ndarray:
-    """``robot.frames.wrap_angle``: the same angle in [-pi, pi), bit for bit.
+    """``robot.frames.wrap_angle``: the same angle in [-pi, pi), bit for bit (a new array;
+    see :func:`wrap_angle_into`)."""
+    a = np.asarray(theta_rad, np.float64) + math.pi
+    return wrap_angle_into(a, np.empty_like(a))
+
+
+def wrap_angle_into(a: np.ndarray, scratch: np.ndarray) -> np.ndarray:
+    """``robot.frames.wrap_angle`` of ``a - pi``, computed in ``a`` (overwritten and
+    returned): ``a`` is the angle plus pi, as the scalar adds it. ``scratch``: an array of
+    ``a``'s shape for the work.
 
     Python's ``a % b`` is ``fmod(a, b)``, plus b when the signs differ, and +0.0 for a zero.
     For |a| < 2b, fmod is a itself or a - b with a's sign, both exact (Sterbenz), so the
     common case needs no division; numpy's remainder (Python's ``%``, and ten times
-    slower) takes any angle beyond."""
-    a = theta_rad + math.pi
-    size = np.abs(a)
-    if np.count_nonzero(size >= 2.0 * TWO_PI):
-        return (theta_rad + math.pi) % TWO_PI - math.pi
-    wide = size >= TWO_PI
-    if np.count_nonzero(wide):
-        a = np.where(wide, a - np.copysign(TWO_PI, a), a)
-    return np.where(a < 0.0, a + TWO_PI, a) + 0.0 - math.pi
-
-
-def ramp_toward(current: np.ndarray, target: np.ndarray, max_step: np.ndarray | float
-                ) -> np.ndarray:
-    """``robot.ramp.ramp_toward``: ``current`` moved toward ``target`` by at most
-    ``max_step`` (>= 0): ``target`` clamped to [current - step, current + step], which
-    picks the same one of the three values (only a zero's sign can differ on a tie)."""
-    return np.minimum(np.maximum(target, current - max_step), current + max_step)
+    slower) takes any angle beyond. (The +0.0 for a zero needs no operation of its own: -0.0
+    and +0.0 less pi are the same -pi.)"""
+    size = np.abs(a, out=scratch)
+    if np.count_nonzero(size >= TWO_PI):
+        if np.count_nonzero(size >= 2.0 * TWO_PI):
+            np.remainder(a, TWO_PI, out=a)
+            return np.subtract(a, math.pi, out=a)
+        wide = size >= TWO_PI
+        a[wide] -= np.copysign(TWO_PI, a[wide])
+    np.add(a, TWO_PI, out=a, where=a < 0.0)
+    return np.subtract(a, math.pi, out=a)
 
 
 def approach_speed(distance_mm: np.ndarray, cruise_mm_s: np.ndarray | float,
@@ -58,3 +61,17 @@ def approach_speed(distance_mm: np.ndarray, cruise_mm_s: np.ndarray | float,
     speed = np.minimum(cruise_mm_s, braking)
     last = speed * period_s >= distance_mm
     return np.where(last, np.maximum(distance_mm, 0.0) / period_s, speed)
+
+
+
+def wrap_angle_full(a: np.ndarray, pi: np.ndarray, two_pi: np.ndarray, zero: np.ndarray,
+                    scratch: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """:func:`wrap_angle_into` with its constants given as arrays of ``a``'s shape (pi,
+    2 pi, 0: a numpy call is cheaper on them than on a Python float) and a bool array
+    ``mask`` for the work."""
+    size = np.abs(a, scratch)
+    if np.count_nonzero(np.greater_equal(size, two_pi, mask)):
+        return wrap_angle_into(a, scratch)
+    low = np.less(a, zero, mask)
+    np.copyto(a, np.add(a, two_pi, scratch), where=low)
+    return np.subtract(a, pi, a)

@@ -96,6 +96,7 @@ class Lockstep:
         self._barrier = np.zeros(n, np.int64)  # index of the barrier ahead, per robot
         self._limit = t.barriers[t.barrier_base]  # slow commands of the current phase end
         self._wait_from = np.zeros(n, np.int64)  # ticks done when the phase was issued
+        self._next_deadline: int | None = None  # _deadline(), until a wait or a robot ends
         self.done = np.zeros(n, bool)
         """(N,) bool: robots that came to rest after their stream's last command."""
         self.failed = np.zeros(n, bool)
@@ -130,6 +131,7 @@ class Lockstep:
         (self.failed if failed else self.done)[i] = True
         self.live[i] = False
         self._live_count -= len(i)
+        self._next_deadline = None
 
     def _release(self, ready: np.ndarray) -> None:
         """Robots ``ready`` (idle at the end of a phase): the barrier's fast commands act
@@ -147,6 +149,7 @@ class Lockstep:
             self._barrier[go_on] += 1
             self._limit[go_on] = t.barriers[t.barrier_base[go_on] + self._barrier[go_on]]
             self._wait_from[go_on] = self.ticks
+            self._next_deadline = None
             self._feed()
             i = go_on[self._ready()[go_on]]
 
@@ -180,7 +183,9 @@ class Lockstep:
             ready = self._ready()  # last command (a VELOCITY)
             if np.count_nonzero(ready):
                 self._release(ready)
-        if self.ticks >= self._deadline():
+        if self._next_deadline is None:
+            self._next_deadline = self._deadline()
+        if self.ticks >= self._next_deadline:
             late = self.live & (self.ticks - self._wait_from >= self._max_ticks)
             if np.count_nonzero(late):
                 i = np.flatnonzero(late)

@@ -5,6 +5,7 @@ is kept as one Python float (numpy broadcasts it; the arithmetic is the same), o
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TypeAlias
@@ -12,6 +13,8 @@ from typing import TypeAlias
 import numpy as np
 
 from robot.errors import NotCovered
+from robot.executive import REST_TOLERANCE_MM
+from robot.frames import TWO_PI
 from robot.profile import RobotProfile
 
 Column: TypeAlias = "float | np.ndarray"
@@ -90,3 +93,32 @@ class ExecutiveParams:
             capacity=np.array([p.motion.fifo_capacity for p in fleet.unique],
                               np.int64)[fleet.which],
         )
+
+
+class TickConstants:
+    """The constants of the lockstep tick (``robot.lockstep.motion``) as arrays of the full
+    shape, (N,) or (2, N): the same values as the Python floats and the per-robot columns
+    they stand for (a numpy call on a few hundred rows costs about 0.25 us on two arrays of
+    one shape, 0.4 us with a Python float, 0.6 us with a broadcast row)."""
+
+    def __init__(self, p: ExecutiveParams, n: int) -> None:
+        def full(value: Column) -> np.ndarray:
+            return np.broadcast_to(np.asarray(value, np.float64), (n,)).copy()
+
+        def pair(value: Column) -> np.ndarray:
+            return np.broadcast_to(np.asarray(value, np.float64), (2, n)).copy()
+
+        self.zero, self.one, self.two, self.half = full(0.0), full(1.0), full(2.0), full(0.5)
+        self.pi, self.two_pi = full(math.pi), full(TWO_PI)
+        self.zero2 = pair(0.0)
+        self.period, self.period2 = full(p.period_s), pair(p.period_s)
+        self.tolerance = full(REST_TOLERANCE_MM)
+        self.close = full(1e-9)
+        self.two_decel = full(2.0 * p.decel_mm_s2)  # as approach_speed groups it
+        self.speed_step = full(p.speed_step_mm_s)
+        self.k1, self.k3, self.k4 = full(p.k1), full(p.k3_s), full(p.k4_mm)
+        self.limit, self.neg_limit = full(p.max_curvature), full(-p.max_curvature)
+        self.half_wheelbase = full(0.5 * p.wheelbase_mm)  # as 0.5 * T * kappa groups it
+        self.wheelbase = full(p.wheelbase_mm)
+        self.wheel_step = pair(p.wheel_step_mm_s)
+

@@ -83,19 +83,34 @@ class BatchPlant:
         self.x_mm = true_poses[:, 0].copy()
         self.y_mm = true_poses[:, 1].copy()
         self.theta_rad = true_poses[:, 2].copy()
-        self._sin = np.sin(self.theta_rad)
-        self._cos = np.cos(self.theta_rad)
+        self._sc = np.array([np.sin(self.theta_rad), np.cos(self.theta_rad)])
+        self._sc_next = np.empty((2, n))
+        self._x_next, self._y_next, self._theta_next = np.empty(n), np.empty(n), np.empty(n)
+        self._diff = np.empty((2, n))
+        self._s = [np.empty(n) for _ in range(4)]
+        self._wheelbase = np.broadcast_to(np.asarray(self.wheelbase_mm, np.float64),
+                                          (n,)).copy()
+        self._half = np.full(n, 0.5)
+        self._straight = np.full(n, 1e-9)
+        self._straight_mask = np.empty(n, bool)
         self.travel = np.zeros((2, n))
         self._last = np.zeros((2, n))
+        self._w = [np.empty((2, n)) for _ in range(3)]
+        self._period2 = np.full((2, n), period_s)
+        self._per_accel2 = np.broadcast_to(np.asarray(self._per_accel, np.float64),
+                                           (2, n)).copy()
+        self._zero2, self._one2 = np.zeros((2, n)), np.ones((2, n))
+        self._slip_now = np.empty((2, n))
+        self._braking, self._moving = np.empty((2, n), bool), np.empty((2, n), bool)
+        self._slipping = np.empty(n, bool)
 
     def step(self, pulses: np.ndarray, cmd_mm_s: np.ndarray) -> None:
         """Move every body by one period of stepper pulses (``robot.plant.Plant.step``):
         ``pulses`` and the ramped wheel commands ``cmd_mm_s`` are (2, N), left and right."""
-        travel = pulses * self.mm_per_pulse
+        travel = np.multiply(pulses, self.mm_per_pulse, out=self.travel)
         if self._slips is not None:
             travel = self._slip(travel, pulses, cmd_mm_s)
-        self._last = cmd_mm_s
-        self.travel = travel
+            np.copyto(self._last, cmd_mm_s)  # the caller's array changes in place
         self._arc(travel[0], travel[1])
 
     def _slip(self, travel: np.ndarray, pulses: np.ndarray, cmd: np.ndarray) -> np.ndarray:
@@ -103,40 +118,52 @@ class BatchPlant:
         wheel pair; a still one travels 0 mm, and 0 mm times the slip factor (which lies in
         [0, 1]) is the same 0 mm, so only the random draws need the moving mask."""
         assert self._slips is not None
-        accel = np.abs(cmd - self._last) / self.period_s
-        braking = np.abs(cmd) < np.abs(self._last)  # the body slides on: travel gained
-        if braking.any():
-            accel = np.where(braking, -accel, accel)
-        slip = accel * self._per_accel
+        w1, w2, w3 = self._w
+        accel = np.divide(np.abs(np.subtract(cmd, self._last, w1), w1), self._period2, w1)
+        braking = np.less(np.abs(cmd, w2), np.abs(self._last, w3),  # the body slides on:
+                          self._braking)  # travel gained
+        if np.count_nonzero(braking):
+            np.negative(accel, out=accel, where=braking)
+        slip = np.multiply(accel, self._per_accel2, self._slip_now)
         if len(self._noise.rows):
-            slipping = self._slips & ((pulses[0] != 0.0) | (pulses[1] != 0.0))
+            moving = np.not_equal(pulses, self._zero2, self._moving)
+            slipping = np.logical_and(np.logical_or(moving[0], moving[1], self._slipping),
+                                      self._slips, self._slipping)
             self._noise.add(slipping, accel, slip, self._accel_sigma, self._sigma)
-        slipped = travel * (1.0 - np.minimum(slip, 1.0))  # min(slip, 1.0)'s value
-        return slipped if self._all_slip else np.where(self._slips, slipped, travel)
+        factor = np.subtract(self._one2, np.minimum(slip, self._one2, out=w2), w2)
+        if self._all_slip:  # min(slip, 1.0)'s value
+            return np.multiply(travel, factor, travel)
+        np.copyto(travel, np.multiply(travel, factor, w3), where=self._slips)
+        return travel
 
     def _arc(self, travel_left: np.ndarray, travel_right: np.ndarray) -> None:
         """``robot.kinematics.arc_step`` for every body (sin and cos of the heading are kept
-        from the last period: the same numbers as computing them again)."""
-        d_theta = (travel_right - travel_left) / self.wheelbase_mm
-        ds = 0.5 * (travel_left + travel_right)
-        straight = np.abs(d_theta) < 1e-9
-        theta = self.theta_rad + d_theta
-        sin1 = np.sin(theta)
-        cos1 = np.cos(theta)
-        radius = ds / d_theta
-        x_arc = self.x_mm + radius * (sin1 - self._sin)
-        y_arc = self.y_mm - radius * (cos1 - self._cos)
-        if not np.count_nonzero(straight):
-            self.x_mm, self.y_mm, self.theta_rad = x_arc, y_arc, theta
-            self._sin, self._cos = sin1, cos1
-            return
-        x_line = self.x_mm + ds * self._cos
-        y_line = self.y_mm + ds * self._sin
-        self.x_mm = np.where(straight, x_line, x_arc)
-        self.y_mm = np.where(straight, y_line, y_arc)
-        self.theta_rad = np.where(straight, self.theta_rad, theta)
-        self._sin = np.where(straight, self._sin, sin1)
-        self._cos = np.where(straight, self._cos, cos1)
+        from the last period: the same numbers as computing them again). Written into
+        arrays made once, every operand of the full shape (see
+        ``robot.lockstep.motion.BatchExecutive.tick``)."""
+        mul, add, sub = np.multiply, np.add, np.subtract
+        s1, s2, s3, s4 = self._s
+        d_theta = np.divide(sub(travel_right, travel_left, s1), self._wheelbase, s1)
+        ds = mul(self._half, add(travel_left, travel_right, s2), s2)
+        straight = np.less(np.abs(d_theta, s3), self._straight, self._straight_mask)
+        sc0, sc1 = self._sc, self._sc_next  # sin, cos of the heading before and after
+        theta = add(self.theta_rad, d_theta, self._theta_next)
+        np.sin(theta, sc1[0])
+        np.cos(theta, sc1[1])
+        radius = np.divide(ds, d_theta, s3)
+        diff = sub(sc1, sc0, self._diff)
+        x_arc = add(self.x_mm, mul(radius, diff[0], s4), self._x_next)
+        y_arc = sub(self.y_mm, mul(radius, diff[1], s4), self._y_next)
+        if np.count_nonzero(straight):
+            np.copyto(x_arc, add(self.x_mm, mul(ds, sc0[1], s4), s4), where=straight)
+            np.copyto(y_arc, add(self.y_mm, mul(ds, sc0[0], s4), s4), where=straight)
+            np.copyto(theta, self.theta_rad, where=straight)
+            np.copyto(sc1[0], sc0[0], where=straight)
+            np.copyto(sc1[1], sc0[1], where=straight)
+        self._x_next, self.x_mm = self.x_mm, x_arc
+        self._y_next, self.y_mm = self.y_mm, y_arc
+        self._theta_next, self.theta_rad = self.theta_rad, theta
+        self._sc_next, self._sc = sc0, sc1
 
     def pose(self, i: int) -> Pose:
         """Robot ``i``'s true pose (x_mm, y_mm, theta_rad)."""
@@ -150,7 +177,10 @@ class _SlipNoise:
     (2 for the acceleration part, 2 for the per-period part), and
     :data:`SLIP_BLOCK` is a multiple of every such count, so a robot's block runs out exactly
     at its end: a refill draws a whole fresh block (numpy's Generator fills ``out`` with the
-    numbers it would draw one at a time), one call per robot in the period it runs out. The
+    numbers it would draw one at a time), one call per robot. Nothing else reads a robot's
+    stream after its first five numbers, so when its block is drawn does not change its
+    numbers: the blocks used up are refilled together, in the first period in which one of
+    them could be needed (counted down, not looked for in every period). The
     blocks are stored draw-major (the k-th draws of all robots side by side), so that robots
     that moved in the same periods, at the same place in their blocks, read neighbouring
     memory. A period's draws are read in the scalar plant's order: left then right, the
@@ -170,10 +200,17 @@ class _SlipNoise:
         only the ``per_period`` part, or ``mixed`` (each robot its own)."""
         self._all_rows = len(self.rows) == fleet.which.shape[0]
         count = len(self.rows)
-        self._block = np.zeros((SLIP_BLOCK, count))  # draw k of robot b at [k, b]: the
-        self._flat = self._block.reshape(-1)  # robots' k-th draws side by side in memory
+        # draw k of robot b at [k, b]: the robots' k-th draws side by side in memory; four
+        # rows more, read (and not used) for a robot that has used its block up and does
+        # not move
+        self._block = np.zeros((SLIP_BLOCK + 4, count))
+        self._flat = self._block.reshape(-1)
         self._ids = np.arange(count, dtype=np.int64)
         self._used = np.full(count, SLIP_BLOCK, np.int64)  # draws used of each block
+        self._offsets = np.arange(4)[:, None] * count  # a period's draws after the first
+        self._per_from = np.where(self._accel, 2 * count, 0)  # the per-period pair's place
+        self._draws = 2 * self._accel.astype(np.int64) + 2 * self._per_period  # a period's
+        self._safe = 0  # calls of add that need no refill (each robot moves once a call)
 
     def _refill(self, which: np.ndarray) -> None:
         """Robots ``which`` (indexes into :attr:`rows`) have used their blocks up."""
@@ -187,98 +224,55 @@ class _SlipNoise:
                 rngs[b].standard_normal(out=chunk[k])
             np.abs(chunk, out=chunk)
             if every:
-                block[:, lo:lo + len(part)] = chunk.T
+                block[:SLIP_BLOCK, lo:lo + len(part)] = chunk.T
             else:
-                block[:, part] = chunk.T
+                block[:SLIP_BLOCK, part] = chunk.T
         self._used[which] = 0
-
-    def _take(self, rows: np.ndarray, used: np.ndarray, count: int) -> list[np.ndarray]:
-        """The next ``count`` draws of robots ``rows``, of whose blocks ``used`` are used."""
-        flat, stride = self._flat, len(self.rows)
-        pos = used * stride + rows
-        out = [flat[pos + k * stride] for k in range(count)]
-        if len(rows) == stride:
-            self._used = used + count
-        else:
-            self._used[rows] = used + count
-        return out
 
     def add(self, slipping: np.ndarray, accel: np.ndarray, slip: np.ndarray,
             accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
         """Add the random slips of the robots ``slipping`` (N,) to ``slip`` (2, N, in
-        place), from each wheel's acceleration ``accel`` (2, N)."""
-        on = slipping[self.rows] if not self._all_rows else slipping
-        if np.count_nonzero(on) == len(self.rows):
-            rows = self._ids
-            spent = self._used == SLIP_BLOCK
+        place), from each wheel's acceleration ``accel`` (2, N).
+
+        Every noisy robot's next draws are read at its own place in its block (one gather
+        for each part of the slip), and the sums are kept only where the robot slips (and
+        has that part): the others read numbers they do not use, and their blocks stay where
+        they were."""
+        every = self._all_rows
+        rows = self.rows
+        on = slipping if every else slipping[rows]
+        if not np.count_nonzero(on):
+            return
+        used = self._used
+        if self._safe <= 0:  # a block may run out: fill every used-up block now (a robot's
+            spent = used == SLIP_BLOCK  # numbers do not depend on when they are drawn)
             if np.count_nonzero(spent):
                 self._refill(np.flatnonzero(spent))
-            used = self._used
+            self._safe = int(((SLIP_BLOCK - used) // self._draws).min())
+        self._safe -= 1
+        place = used * len(rows) + self._ids
+        acc, sl = (accel, slip) if every else (accel[:, rows], slip[:, rows])
+        kinds = self._kinds
+        if kinds == "mixed":
+            draws = self._flat.take(place + self._offsets[:2])  # (2, rows): left, right
+            added = sl + acc * _at(accel_sigma, rows, every) * draws
+            np.copyto(sl, added, where=on & self._accel)
+            draws = self._flat.take(place + self._per_from + self._offsets[:2])
+            added = sl + _at(sigma, rows, every) * draws
+            np.copyto(sl, added, where=on & self._per_period)
         else:
-            rows = np.flatnonzero(on)
-            if not len(rows):
-                return
-            used = self._used[rows]
-            spent = used == SLIP_BLOCK
-            if np.count_nonzero(spent):
-                self._refill(rows[spent])
-                used = self._used[rows]
-        if self._kinds == "both":
-            self._add_all(rows, used, accel, slip, accel_sigma, sigma)
-        elif self._kinds == "mixed":
-            self._add_mixed(rows, accel, slip, accel_sigma, sigma)
-        else:
-            self._add_one_kind(rows, used, accel, slip, accel_sigma, sigma)
-
-    def _robots(self, rows: np.ndarray) -> np.ndarray | slice:
-        """The fleet's robot indexes of noise rows ``rows``."""
-        return slice(None) if self._all_rows and len(rows) == len(self.rows) else self.rows[rows]
-
-    def _add_all(self, rows: np.ndarray, used: np.ndarray, accel: np.ndarray, slip: np.ndarray,
-                 accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
-        """Every noisy robot has both random slips: four draws each."""
-        r = self._robots(rows)
-        a_left, a_right, p_left, p_right = self._take(rows, used, 4)
-        accel_sig, sig = _at(accel_sigma, r), _at(sigma, r)
-        slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * a_left
-        slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * a_right
-        slip[0, r] = slip[0, r] + sig * p_left
-        slip[1, r] = slip[1, r] + sig * p_right
-
-    def _add_one_kind(self, rows: np.ndarray, used: np.ndarray, accel: np.ndarray,
-                      slip: np.ndarray, accel_sigma: np.ndarray | float,
-                      sigma: np.ndarray | float) -> None:
-        """Every noisy robot has one kind of random slip, the same kind: two draws each."""
-        r = self._robots(rows)
-        left, right = self._take(rows, used, 2)
-        if self._kinds == "accel":
-            accel_sig = _at(accel_sigma, r)
-            slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * left
-            slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * right
-        else:
-            sig = _at(sigma, r)
-            slip[0, r] = slip[0, r] + sig * left
-            slip[1, r] = slip[1, r] + sig * right
-
-    def _add_mixed(self, rows: np.ndarray, accel: np.ndarray, slip: np.ndarray,
-                   accel_sigma: np.ndarray | float, sigma: np.ndarray | float) -> None:
-        """Robots with either or both random slips: each kind under its mask."""
-        a = rows[self._accel[rows]]
-        if len(a):
-            r = self.rows[a]
-            left, right = self._take(a, self._used[a], 2)
-            accel_sig = _at(accel_sigma, r)
-            slip[0, r] = slip[0, r] + accel[0, r] * accel_sig * left
-            slip[1, r] = slip[1, r] + accel[1, r] * accel_sig * right
-        s = rows[self._per_period[rows]]
-        if len(s):
-            r = self.rows[s]
-            left, right = self._take(s, self._used[s], 2)
-            sig = _at(sigma, r)
-            slip[0, r] = slip[0, r] + sig * left
-            slip[1, r] = slip[1, r] + sig * right
+            draws = self._flat.take(place + self._offsets[:4 if kinds == "both" else 2])
+            if kinds != "per_period":
+                added = sl + acc * _at(accel_sigma, rows, every) * draws[:2]
+                np.copyto(sl, added, where=on)
+            if kinds != "accel":
+                added = sl + _at(sigma, rows, every) * draws[2 if kinds == "both" else 0:]
+                np.copyto(sl, added, where=on)
+        if not every:
+            slip[:, rows] = sl
+        used += on * self._draws
 
 
-def _at(value: np.ndarray | float, i: np.ndarray | slice) -> np.ndarray | float:
-    """A per-robot constant for robots ``i``."""
-    return value[i] if isinstance(value, np.ndarray) else value
+def _at(value: np.ndarray | float, rows: np.ndarray, every: bool) -> np.ndarray | float:
+    """A per-robot constant for the noise rows ``rows`` (all robots when ``every``)."""
+    return value if every or not isinstance(value, np.ndarray) else value[rows]
