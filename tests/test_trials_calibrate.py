@@ -162,7 +162,7 @@ def test_many_starts_at_once_search_exactly_as_one_start_at_a_time():
         return cell_objective(base + np.tensordot(_values(z, BOUNDS, PARAMS), grads, axes=1))
 
     starts = rng.uniform(-3.0, 3.0, (7, len(PARAMS)))
-    for batch in (starts, starts[:2]):  # the two ways of evaluating a step
+    for batch in (starts, starts[:2], starts[:1]):  # the three ways of evaluating a step
         found, values = nelder_mead_many(model, batch, 0.5, 60)
         for z, x, v in zip(batch, found, values, strict=True):
             want_x, want_v = nelder_mead(one, z, 0.5, 60, lambda _s: None)
