@@ -143,19 +143,19 @@ CHUNK_POINTS = 64
 
 def _objectives_of(work: np.ndarray) -> np.ndarray:
     """:func:`cell_objectives` of errors laid out (n runs, 12 cells, B sets) in ``work[1]``
-    of ``work`` (2, n, 12, B), worked in ``work[0]``: (B,). numpy's mean and sample std
-    written out, each a sum over the runs in run order (numpy sums along an outer axis so,
-    as ``np.mean(axis=1)`` of one set's (4, n, 3) does), then a division; the 24 cells of
-    each set summed as ``log_score`` sums them (numpy's pairwise sum of 24 contiguous
-    values). So each value is what one set alone gives, bit for bit."""
+    of ``work`` (2, n, 12, B), worked in ``work`` (both halves overwritten): (B,). numpy's
+    mean and sample std written out, each a sum over the runs in run order (numpy sums
+    along an outer axis so, as ``np.mean(axis=1)`` of one set's (4, n, 3) does), then a
+    division; the 24 cells of each set summed as ``log_score`` sums them (numpy's pairwise
+    sum of 24 contiguous values). So each value is what one set alone gives, bit for bit."""
     _, n, cells, count = work.shape
     spare, errors = work
     np.absolute(errors, out=spare)
     ours = np.add.reduce(work, axis=1)  # (sums of |e| and of e, 12, B), in run order
     np.divide(ours, n, out=ours)  # mean |e| and mean e
-    np.subtract(errors, ours[1], out=spare)
-    np.multiply(spare, spare, out=spare)
-    np.divide(np.add.reduce(spare, axis=0), n - 1, out=ours[1])
+    deviations = np.subtract(errors, ours[1], out=errors)  # in place: faster
+    np.multiply(deviations, deviations, out=deviations)
+    np.divide(np.add.reduce(deviations, axis=0), n - 1, out=ours[1])
     np.sqrt(ours[1], out=ours[1])  # (mean |e| and std, 12, B)
     np.maximum(ours, 1e-12, out=ours)
     np.divide(ours, _PAPER_CELLS, out=ours)
