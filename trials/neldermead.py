@@ -19,9 +19,10 @@ BatchObjective = Callable[[np.ndarray], np.ndarray]
 """f(points (k, dim)) -> values (k,)."""
 
 SPECULATE_UP_TO = 4
-"""Up to this many starts, each step evaluates the reflected, expanded and contracted points
-of every start in one call (a call costs more than a point); beyond, the reflections first,
-then only the expansions and contractions that the starts take."""
+"""From two up to this many starts, each step evaluates the reflected, expanded and
+contracted points of every start in one call (a call costs more than a point); beyond, the
+reflections first, then only the expansions and contractions that the starts take. One
+start (:func:`_one_start`) evaluates as ``nelder_mead`` does, a point a call."""
 
 
 def _candidates(centroid: np.ndarray, worst: np.ndarray, out: np.ndarray) -> None:
@@ -97,8 +98,9 @@ def nelder_mead_many(f: BatchObjective, starts: np.ndarray, step: float, iters: 
 
 def _one_start(f: BatchObjective, x0: np.ndarray, step: float, iters: int
                ) -> tuple[np.ndarray, float]:
-    """:func:`nelder_mead_many` of one start (the fit's polish): its steps decided on Python
-    floats, the three candidates of each step in one call of ``f``."""
+    """:func:`nelder_mead_many` of one start (the fit's polish), decided on Python floats;
+    the reflection first, then the expansion or the contraction if the step takes it (a
+    call of one point costs less than two thirds of a call of three)."""
     dim = len(x0)
     simplex = np.concatenate([x0[None], x0 + step * np.eye(dim)])  # (dim + 1, dim)
     values = f(simplex)
@@ -107,20 +109,21 @@ def _one_start(f: BatchObjective, x0: np.ndarray, step: float, iters: int
         order = np.argsort(values)
         simplex, values = simplex[order], values[order]
         _candidates(np.add.reduce(simplex[:-1], axis=0) / dim, simplex[-1], moves)
-        f_expanded, f_reflected, f_contracted = f(moves).tolist()
+        f_reflected = f(moves[1:2])[0]
         if f_reflected < values[0]:
-            move = 0 if f_expanded < f_reflected else 1
+            f_expanded = f(moves[:1])[0]
+            simplex[-1], values[-1] = ((moves[0], f_expanded) if f_expanded < f_reflected
+                                       else (moves[1], f_reflected))
         elif f_reflected < values[-2]:
-            move = 1
-        elif f_contracted < values[-1]:
-            move = 2
-        else:  # shrink towards the best
-            best = simplex[0]
-            simplex[1:] = best + 0.5 * (simplex[1:] - best)
-            values[1:] = f(simplex[1:])
-            continue
-        simplex[-1] = moves[move]
-        values[-1] = (f_expanded, f_reflected, f_contracted)[move]
+            simplex[-1], values[-1] = moves[1], f_reflected
+        else:
+            f_contracted = f(moves[2:])[0]
+            if f_contracted < values[-1]:
+                simplex[-1], values[-1] = moves[2], f_contracted
+            else:  # shrink towards the best
+                best = simplex[0]
+                simplex[1:] = best + 0.5 * (simplex[1:] - best)
+                values[1:] = f(simplex[1:])
     i = int(np.argmin(values))
     return simplex[i], float(values[i])
 
