@@ -104,12 +104,12 @@ class LinearModel:
         self._unsigned = np.array([p not in SIGNED for p in params])
         self._low = np.array([bounds[p][0] for p in params])
         self._high = np.array([bounds[p][1] for p in params])
-        self._room = 0
-        self._work = np.empty(0)
+        self._work = np.empty(0)  # made at the first call
+        self._views: dict[int, tuple[np.ndarray, ...]] = {}
 
     def __getstate__(self) -> dict[str, object]:
         """Pickled (for a pool's worker) without the buffers."""
-        return {**self.__dict__, "_room": 0, "_work": np.empty(0)}
+        return {**self.__dict__, "_work": np.empty(0), "_views": {}}
 
     def values(self, z: np.ndarray) -> np.ndarray:
         """:func:`_values` of each row of ``z`` (k, P)."""
@@ -124,17 +124,26 @@ class LinearModel:
             return np.concatenate([self(z[i:i + CHUNK_POINTS])
                                    for i in range(0, len(z), CHUNK_POINTS)])
         v = self.values(z)
-        k, m = len(v), self._fixed.shape[1]
-        if k > self._room:
-            self._room, self._work = k, np.empty(2 * k * m)
-        work = self._work[:2 * k * m]
-        terms = work[:k * m].reshape(k, m)  # then the spare half of ``work``
-        np.matmul(v[:, None, :], self._grads, out=terms[:, None, :])
+        views = self._views.get(len(v)) or self._views_of(len(v))
+        terms, products, work, errors, transposed = views
+        np.matmul(v[:, None, :], self._grads, out=products)
         np.add(terms, self._fixed, out=terms)
-        n = m // self._cells
-        work = work.reshape(2, n, self._cells, k)
-        np.copyto(work[1], terms.T.reshape(n, self._cells, k))
+        np.copyto(errors, transposed)
         return _objectives_of(work)
+
+    def _views_of(self, k: int) -> tuple[np.ndarray, ...]:
+        """The views of the buffer a call of ``k`` points works in (made once for each k):
+        the products (k, m) and as matmul's ``out`` (k, 1, m), the work (2, n, 12, k), its
+        errors ``work[1]``, the products seen in the errors' layout."""
+        m = self._fixed.shape[1]
+        if not self._work.size:
+            self._work = np.empty(2 * CHUNK_POINTS * m)
+        n = m // self._cells
+        terms = self._work[:k * m].reshape(k, m)  # then the spare half of ``work``
+        work = self._work[:2 * k * m].reshape(2, n, self._cells, k)
+        views = (terms, terms[:, None, :], work, work[1], terms.T.reshape(n, self._cells, k))
+        self._views[k] = views
+        return views
 
 
 CHUNK_POINTS = 64
