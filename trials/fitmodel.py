@@ -88,9 +88,10 @@ class LinearModel:
     point, the one ``np.tensordot`` makes (with the gradients' columns in run-first order,
     which gives every product the same bits), made by one stacked ``np.matmul`` (a gemv per
     point, not a gemm, which would give other bits); so a many-start search is the one-start
-    search repeated. The products go straight into a buffer laid out (runs, 12 cells, k
-    points), kept from call to call, over which the sums over the runs are taken in run
-    order as ``np.mean`` and ``np.std`` take them."""
+    search repeated. The products go into a buffer kept from call to call, the fixed errors
+    are added there, and one transposing copy lays them out (runs, 12 cells, k points), over
+    which the sums over the runs are taken in run order as ``np.mean`` and ``np.std`` take
+    them (:func:`_objectives_of`)."""
 
     def __init__(self, base: np.ndarray, grads: np.ndarray, correction: np.ndarray,
                  bounds: dict[str, tuple[float, float]], params: Sequence[str]) -> None:
