@@ -149,13 +149,12 @@ def run_piece(piece: Piece) -> list[tuple[str, list[RunResult]]]:
     starts: list[Pose] = []
     driven: list[float] = []
     traced: list[int] = []
-    for j, lo, hi in piece:
+    for (j, lo, hi), part_rngs in zip(piece, _piece_rngs(piece), strict=True):
         first = len(driven)
-        indexes = np.arange(lo, hi)
         profiles += [j.profile] * (hi - lo)
         programs += [maneuver_program(j.maneuver)] * (hi - lo)
         starts += [load_maneuver(j.maneuver).start_pose] * (hi - lo)
-        rngs += run_rngs(j.seed, j.maneuver, indexes)
+        rngs += part_rngs
         driven += [j.driven_before(i) for i in range(lo, hi)]
         traced += range(first, first + max(0, min(j.record_first, hi) - lo))
     fleet = Lockstep(profiles, programs, rngs, np.array(starts), np.array(driven, np.float64),
@@ -163,18 +162,37 @@ def run_piece(piece: Piece) -> list[tuple[str, list[RunResult]]]:
     out = fleet.run()
     results = []
     first = 0
-    for j, lo, hi in piece:
-        results.append((j.label, _results(j, lo, hi, out, first, max_s)))
+    for (j, lo, hi), children in zip(piece, _piece_rngs(piece, (0,)), strict=True):
+        results.append((j.label, _results(j, lo, hi, out, first, max_s, children)))
         first += hi - lo
     return results
 
 
-def _results(job: Job, lo: int, hi: int, out: Outcome, first: int, max_s: float
-             ) -> list[RunResult]:
+def _piece_rngs(piece: Piece, spawn_key: tuple[int, ...] = ()
+                ) -> list[list[np.random.Generator]]:
+    """``run_rngs(seed, maneuver, range(start, stop), spawn_key)`` of each part of ``piece``,
+    made in one batch per (seed, maneuver): the fit's sensitivities run the same runs of
+    fifteen profiles in one fleet, and a batch's cost is mostly fixed."""
+    groups: dict[tuple[int, str], list[int]] = {}
+    for k, (j, _, _) in enumerate(piece):
+        groups.setdefault((j.seed, j.maneuver), []).append(k)
+    out: list[list[np.random.Generator]] = [[] for _ in piece]
+    for (seed, maneuver), parts in groups.items():
+        indexes = np.concatenate([np.arange(piece[k][1], piece[k][2]) for k in parts])
+        made = run_rngs(seed, maneuver, indexes, spawn_key)
+        at = 0
+        for k in parts:
+            count = piece[k][2] - piece[k][1]
+            out[k], at = made[at:at + count], at + count
+    return out
+
+
+def _results(job: Job, lo: int, hi: int, out: Outcome, first: int, max_s: float,
+             children: Sequence[np.random.Generator]) -> list[RunResult]:
     """The RunResults of runs lo..hi-1 of ``job``, rows ``first``.. of the fleet's outcome:
-    measured as ``run_sim`` measures (each run's child stream), or failed as it fails."""
+    measured as ``run_sim`` measures (``children``: each run's child stream), or failed as
+    it fails."""
     part = slice(first, first + hi - lo)
-    children = run_rngs(job.seed, job.maneuver, np.arange(lo, hi), (0,))
     return _measured(out, part, [job.maneuver] * (hi - lo), list(range(lo, hi)),
                      [job.seed] * (hi - lo), children, job.profile.measurement,
                      load_maneuver(job.maneuver), max_s)

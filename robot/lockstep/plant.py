@@ -211,6 +211,8 @@ class _SlipNoise:
         self._per_from = np.where(self._accel, 2 * count, 0)  # the per-period pair's place
         self._draws = 2 * self._accel.astype(np.int64) + 2 * self._per_period  # a period's
         self._safe = 0  # calls of add that need no refill (each robot moves once a call)
+        n = fleet.which.shape[0]
+        self._flat_rows = np.stack([self.rows, self.rows + n])  # (2, rows) in a (2, N) array
 
     def _refill(self, which: np.ndarray) -> None:
         """Robots ``which`` (indexes into :attr:`rows`) have used their blocks up."""
@@ -251,7 +253,8 @@ class _SlipNoise:
             self._safe = int(((SLIP_BLOCK - used) // self._draws).min())
         self._safe -= 1
         place = used * len(rows) + self._ids
-        acc, sl = (accel, slip) if every else (accel[:, rows], slip[:, rows])
+        acc, sl = (accel, slip) if every else (accel.take(self._flat_rows),
+                                               slip.take(self._flat_rows))
         kinds = self._kinds
         if kinds == "mixed":
             draws = self._flat.take(place + self._offsets[:2])  # (2, rows): left, right
@@ -269,7 +272,7 @@ class _SlipNoise:
                 added = sl + _at(sigma, rows, every) * draws[2 if kinds == "both" else 0:]
                 np.copyto(sl, added, where=on)
         if not every:
-            slip[:, rows] = sl
+            slip.put(self._flat_rows, sl)
         used += on * self._draws
 
 
