@@ -342,8 +342,12 @@ class BatchExecutive:
         if np.count_nonzero(close):
             kappa[close] = 0.0
         np.minimum(np.maximum(kappa, c.neg_limit, out=kappa), c.limit, out=kappa)
-        behind = self._behind(bearing, ddx, ddy, pt, s5, b4, b5)
-        if np.count_nonzero(behind):
+        # |bearing| <= pi/2 - 1e-8 puts the target ahead and clear of _behind's margin (its
+        # off is then >= pi/2 + 1e-8 less a few ulp): only a fleet with a robot beyond that
+        # needs the test
+        wide = np.greater(np.abs(bearing, s5), c.surely_ahead, b4)
+        if np.count_nonzero(wide) and np.count_nonzero(
+                behind := self._behind(bearing, ddx, ddy, pt, s5, b4, b5)):
             limit = p.max_curvature
             kappa = np.where(behind, np.where(kappa >= 0.0, limit, -limit), kappa)
         if self.targets:

@@ -114,6 +114,7 @@ class TickConstants:
         self.period, self.period2 = full(p.period_s), pair(p.period_s)
         self.tolerance = full(REST_TOLERANCE_MM)
         self.close = full(1e-9)
+        self.surely_ahead = full(0.5 * math.pi - 1e-8)
         self.two_decel = full(2.0 * p.decel_mm_s2)  # as approach_speed groups it
         self.speed_step = full(p.speed_step_mm_s)
         self.k1, self.k3, self.k4 = full(p.k1), full(p.k3_s), full(p.k4_mm)
