@@ -30,6 +30,11 @@ from robot.status import Status
 
 _LOGON, _IDLE = int(Status.LOGON), int(Status.IDLE)
 
+SHED_FROM = 64
+"""Fleets of at least this many rows drop their ended robots (:meth:`Lockstep._shed`): a
+round of the fit (480 runs of four maneuvers) has half of its robots done by the 450th of
+its 905 periods."""
+
 
 @dataclass(frozen=True)
 class Outcome:
@@ -67,12 +72,18 @@ class Lockstep:
       two fast ones than the FIFO and that hold is not covered.
     - ``telemetry``: indices of the robots whose telemetry is kept, with rows thinned at
       rest every ``rest_row_period_s`` as ``SimRobot`` does.
+    - ``shed_from``: a fleet of at least this many rows (and no telemetry) drops the robots
+      that are done or failed once they are half of its rows (:meth:`_shed`); None: never.
+
+    The executive's and the plant's arrays hold one row per robot still in the fleet:
+    ``rows`` maps them to the robots' indexes.
     """
 
     def __init__(self, profiles: Sequence[RobotProfile], programs: Sequence[Program],
                  rngs: Sequence[np.random.Generator], start_poses: np.ndarray,
                  driven_m: np.ndarray, *, max_s: float = 120.0, issue_ahead: int = 256,
-                 telemetry: Sequence[int] = (), rest_row_period_s: float = 1.0) -> None:
+                 telemetry: Sequence[int] = (), rest_row_period_s: float = 1.0,
+                 shed_from: int | None = SHED_FROM) -> None:
         n = len(profiles)
         if not (len(programs) == len(rngs) == len(start_poses) == len(driven_m) == n):
             raise ValueError("one profile, program, rng, start pose and distance driven per robot")
@@ -93,9 +104,14 @@ class Lockstep:
         self.time_s = 0.0
         self.ticks = 0
         self._max_ticks = round(max_s / self.params.period_s)
-        self._barrier = np.zeros(n, np.int64)  # index of the barrier ahead, per robot
+        self.rows = np.arange(n)
+        """The robot of each row of the executive's and the plant's arrays."""
+        self._barrier = np.zeros(n, np.int64)  # index of the barrier ahead, per row
         self._limit = t.barriers[t.barrier_base]  # slow commands of the current phase end
         self._wait_from = np.zeros(n, np.int64)  # ticks done when the phase was issued
+        self._live_rows = np.ones(n, bool)  # rows still carrying out their stream
+        self._shed_from = shed_from if shed_from is not None and not len(telemetry) else None
+        self._shed_at = self._shed_limit(n)
         self._next_deadline: int | None = None  # _deadline(), until a wait or a robot ends
         self.done = np.zeros(n, bool)
         """(N,) bool: robots that came to rest after their stream's last command."""
@@ -115,21 +131,24 @@ class Lockstep:
     def _feed(self) -> None:
         """Fill each FIFO up to its capacity with the current phase's commands."""
         ex = self.executive
-        ex.set_fed(np.minimum(ex.popped + self.params.capacity, self._limit))
+        ex.set_fed(np.minimum(ex.popped + ex.params.capacity, self._limit))
 
     def _ready(self) -> np.ndarray:
-        """(N,) bool: robots idle with their phase carried out (the handle's ``is_idle``)."""
+        """(rows,) bool: robots idle with their phase carried out (the handle's
+        ``is_idle``)."""
         ex = self.executive
-        return self.live & (ex.fed == self._limit) & ex.is_idle()
+        return self._live_rows & (ex.fed == self._limit) & ex.is_idle()
 
     def _settle(self, i: np.ndarray, failed: bool) -> None:
-        """Robots ``i`` are done (or failed): keep where they stand and the time."""
+        """Rows ``i`` are done (or failed): keep where they stand and the time."""
         ex, plant = self.executive, self.plant
-        self._end[i] = np.stack([plant.x_mm[i], plant.y_mm[i], plant.theta_rad[i], ex.x_mm[i],
+        self._live_rows[i] = False
+        robots = self.rows[i]
+        self._end[robots] = np.stack([plant.x_mm[i], plant.y_mm[i], plant.theta_rad[i], ex.x_mm[i],
                                  ex.y_mm[i], ex.theta_rad[i],
                                  np.full(len(i), self.time_s)], axis=1)
-        (self.failed if failed else self.done)[i] = True
-        self.live[i] = False
+        (self.failed if failed else self.done)[robots] = True
+        self.live[robots] = False
         self._live_count -= len(i)
         self._next_deadline = None
 
@@ -154,11 +173,11 @@ class Lockstep:
             i = go_on[self._ready()[go_on]]
 
     def flags(self) -> np.ndarray:
-        """(N,) int: the status flags now (LOGON, and IDLE when idle)."""
+        """(rows,) int: the status flags now (LOGON, and IDLE when idle)."""
         return np.where(self.executive.is_idle(), _LOGON | _IDLE, _LOGON)
 
     def status_words(self) -> np.ndarray:
-        """(N,) int: the status words now (flags, accepted count mod 256)."""
+        """(rows,) int: the status words now (flags, accepted count mod 256)."""
         return self.flags() | ((self.executive.fed & 0xFF) << 8)
 
     # ------------------------------------------------------------------ time
@@ -186,17 +205,39 @@ class Lockstep:
         if self._next_deadline is None:
             self._next_deadline = self._deadline()
         if self.ticks >= self._next_deadline:
-            late = self.live & (self.ticks - self._wait_from >= self._max_ticks)
+            late = self._live_rows & (self.ticks - self._wait_from >= self._max_ticks)
             if np.count_nonzero(late):
                 i = np.flatnonzero(late)
-                self._failed_flags[i] = self.flags()[i]
+                self._failed_flags[self.rows[i]] = self.flags()[i]
                 self._settle(i, failed=True)
+        if self._live_count <= self._shed_at:
+            self._shed()
 
     def _deadline(self) -> int:
         """The tick count at which the first wait of a live robot runs out."""
         if not self._live_count:
             return 2**62
-        return int(self._wait_from[self.live].min()) + self._max_ticks
+        return int(self._wait_from[self._live_rows].min()) + self._max_ticks
+
+    def _shed_limit(self, rows: int) -> int:
+        """The live count at which a fleet of ``rows`` rows sheds its ended robots (-1:
+        never)."""
+        return rows // 2 if self._shed_from is not None and rows >= self._shed_from else -1
+
+    def _shed(self) -> None:
+        """Keep only the rows of robots still carrying out their streams: a robot that is
+        done or failed has its end kept (``_settle``) and nothing left that another reads,
+        while its rows cost every numpy call of every later period."""
+        keep = np.flatnonzero(self._live_rows)
+        self.executive = ex = self.executive.taken(keep)
+        self.plant = self.plant.taken(keep)
+        self.params, self.tables = ex.params, ex.tables
+        self.rows = self.rows[keep]
+        self._barrier, self._limit = self._barrier[keep], self._limit[keep]
+        self._wait_from = self._wait_from[keep]
+        self._live_rows = np.ones(len(keep), bool)
+        self._next_deadline = None
+        self._shed_at = self._shed_limit(len(keep))
 
     def run(self, max_ticks: int | None = None) -> Outcome:
         """Tick until every robot is done or has failed (or ``max_ticks`` more periods);
@@ -211,8 +252,10 @@ class Lockstep:
         """The runs as they stand (see :class:`Outcome`; a live robot where it is now)."""
         ex, plant = self.executive, self.plant
         now = np.stack([plant.x_mm, plant.y_mm, plant.theta_rad, ex.x_mm, ex.y_mm,
-                        ex.theta_rad, np.full(len(self.live), self.time_s)], axis=1)
-        end = np.where(self.live[:, None], now, self._end)
+                        ex.theta_rad, np.full(len(self.rows), self.time_s)], axis=1)
+        end = self._end.copy()
+        live = np.flatnonzero(self._live_rows)
+        end[self.rows[live]] = now[live]
         return Outcome(true_end=end[:, :3], estimated_end=end[:, 3:6], time_s=end[:, 6],
                        failed=self.failed.copy(), failed_flags=self._failed_flags.copy(),
                        telemetry=self._trace.tables(), true_start=self.true_start.copy())

@@ -119,6 +119,24 @@ class BatchExecutive:
 
     # ------------------------------------------------------------------ state
 
+    _ROW_STATE = ("_xy", "theta_rad", "_fxy", "ft", "fc", "fs", "_neg_fs", "motion", "active",
+                  "end_x", "is_stop", "tail", "rest_ahead", "succ", "_switchable",
+                  "spin_target", "cruise", "speed", "cmd", "rem", "popped", "fed", "target_x",
+                  "target_y")
+    """The arrays that hold the robots' state (robots last), as opposed to their constants
+    and the tick's scratch."""
+
+    def taken(self, rows: np.ndarray) -> BatchExecutive:
+        """The executives of robots ``rows`` (indexes into these) as they stand, between
+        ticks."""
+        new = BatchExecutive(self.params.taken(rows), self.tables.taken(rows),
+                             np.zeros((len(rows), 3)), targets=self.targets)
+        for name in self._ROW_STATE:
+            getattr(new, name)[...] = getattr(self, name)[..., rows]
+        new._turning = int(np.count_nonzero(new.motion == TURN))
+        new._may_start = self._may_start
+        return new
+
     @property
     def cmd_left(self) -> np.ndarray:
         """(N,) the left wheel's ramped speed command, mm/s."""

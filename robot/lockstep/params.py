@@ -5,10 +5,11 @@ is kept as one Python float (numpy broadcasts it; the arithmetic is the same), o
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 import numpy as np
 
@@ -45,6 +46,11 @@ class Fleet:
         return np.array([bool(get(p)) for p in self.unique], bool)[self.which]
 
 
+def taken(value: Column, rows: np.ndarray) -> Column:
+    """A per-robot constant (or any per-robot array, robots last) for robots ``rows``."""
+    return value[..., rows] if isinstance(value, np.ndarray) else value
+
+
 @dataclass(frozen=True)
 class ExecutiveParams:
     """What ``robot.executive.Executive`` reads from its profile, per robot (mm, s, rad)."""
@@ -65,6 +71,12 @@ class ExecutiveParams:
     cruise_mm_s: Column
     quantize: np.ndarray
     capacity: np.ndarray
+
+    def taken(self, rows: np.ndarray) -> ExecutiveParams:
+        """The constants of robots ``rows`` (indexes into these robots)."""
+        fields: dict[str, Any] = {f.name: taken(getattr(self, f.name), rows)
+                                  for f in dataclasses.fields(self)}
+        return ExecutiveParams(**fields)
 
     @staticmethod
     def of(fleet: Fleet) -> ExecutiveParams:

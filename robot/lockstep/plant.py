@@ -20,7 +20,7 @@ import numpy as np
 
 from robot.frames import Pose
 from robot.lockstep.arith import py_min
-from robot.lockstep.params import Fleet
+from robot.lockstep.params import Fleet, taken
 from robot.plant import WEAR_LIMIT
 from robot.units import deg_to_rad
 
@@ -77,13 +77,24 @@ class BatchPlant:
         self._sigma = col(lambda p: p.errors.slip_sigma)
         slips = fleet.flags(lambda p: bool(p.errors.slip_per_accel_s2
                                            or p.errors.slip_accel_sigma_s2 or p.errors.slip_sigma))
-        self._slips = slips if slips.any() else None
-        self._all_slip = bool(slips.all())
+        self._set_slips(slips)
         self._noise = _SlipNoise(fleet, rngs)
         self.x_mm = true_poses[:, 0].copy()
         self.y_mm = true_poses[:, 1].copy()
         self.theta_rad = true_poses[:, 2].copy()
         self._sc = np.array([np.sin(self.theta_rad), np.cos(self.theta_rad)])
+        self.travel = np.zeros((2, n))
+        self._last = np.zeros((2, n))
+        self._prepare()
+
+    def _set_slips(self, slips: np.ndarray) -> None:
+        """(N,) bool: the robots with any slip."""
+        self._slips = slips if slips.any() else None
+        self._all_slip = bool(slips.all())
+
+    def _prepare(self) -> None:
+        """The constants as arrays of the full shape, and the scratch of a step."""
+        n = len(self.x_mm)
         self._sc_next = np.empty((2, n))
         self._x_next, self._y_next, self._theta_next = np.empty(n), np.empty(n), np.empty(n)
         self._diff = np.empty((2, n))
@@ -93,16 +104,28 @@ class BatchPlant:
         self._half = np.full(n, 0.5)
         self._straight = np.full(n, 1e-9)
         self._straight_mask = np.empty(n, bool)
-        self.travel = np.zeros((2, n))
-        self._last = np.zeros((2, n))
         self._w = [np.empty((2, n)) for _ in range(3)]
-        self._period2 = np.full((2, n), period_s)
+        self._period2 = np.full((2, n), self.period_s)
         self._per_accel2 = np.broadcast_to(np.asarray(self._per_accel, np.float64),
                                            (2, n)).copy()
         self._zero2, self._one2 = np.zeros((2, n)), np.ones((2, n))
         self._slip_now = np.empty((2, n))
         self._braking, self._moving = np.empty((2, n), bool), np.empty((2, n), bool)
         self._slipping = np.empty(n, bool)
+
+    def taken(self, rows: np.ndarray) -> BatchPlant:
+        """The bodies of robots ``rows`` (indexes into these) as they stand, between steps."""
+        new = object.__new__(BatchPlant)
+        new.period_s = self.period_s
+        for name in ("diameter_mismatch", "mm_per_pulse", "wheelbase_mm", "_per_accel",
+                     "_accel_sigma", "_sigma", "x_mm", "y_mm", "theta_rad", "_sc", "travel",
+                     "_last"):
+            setattr(new, name, taken(getattr(self, name), rows))
+        new._set_slips(np.zeros(len(rows), bool) if self._slips is None
+                       else self._slips[rows])
+        new._noise = self._noise.taken(rows)
+        new._prepare()
+        return new
 
     def step(self, pulses: np.ndarray, cmd_mm_s: np.ndarray) -> None:
         """Move every body by one period of stepper pulses (``robot.plant.Plant.step``):
@@ -193,26 +216,45 @@ class _SlipNoise:
         self._rngs = [rngs[i] for i in self.rows.tolist()]
         self._accel = accel[self.rows]
         self._per_period = per_period[self.rows]
-        both, only_accel = self._accel & self._per_period, self._accel & ~self._per_period
-        self._kinds = ("both" if both.all() else "accel" if only_accel.all()
-                       else "per_period" if not self._accel.any() else "mixed")
-        """What every noisy robot draws: ``both`` random slips, only the ``accel`` part,
-        only the ``per_period`` part, or ``mixed`` (each robot its own)."""
-        self._all_rows = len(self.rows) == fleet.which.shape[0]
         count = len(self.rows)
         # draw k of robot b at [k, b]: the robots' k-th draws side by side in memory; four
         # rows more, read (and not used) for a robot that has used its block up and does
         # not move
         self._block = np.zeros((SLIP_BLOCK + 4, count))
-        self._flat = self._block.reshape(-1)
-        self._ids = np.arange(count, dtype=np.int64)
         self._used = np.full(count, SLIP_BLOCK, np.int64)  # draws used of each block
+        self._layout(fleet.which.shape[0])
+
+    def _layout(self, n: int) -> None:
+        """What follows from the noisy rows, their kinds and their blocks, in a fleet of
+        ``n``."""
+        both, only_accel = self._accel & self._per_period, self._accel & ~self._per_period
+        self._kinds = ("both" if both.all() else "accel" if only_accel.all()
+                       else "per_period" if not self._accel.any() else "mixed")
+        """What every noisy robot draws: ``both`` random slips, only the ``accel`` part,
+        only the ``per_period`` part, or ``mixed`` (each robot its own)."""
+        self._all_rows = len(self.rows) == n
+        count = len(self.rows)
+        self._flat = self._block.reshape(-1)
+        assert np.may_share_memory(self._flat, self._block) or not self._block.size
+        self._ids = np.arange(count, dtype=np.int64)
         self._offsets = np.arange(4)[:, None] * count  # a period's draws after the first
         self._per_from = np.where(self._accel, 2 * count, 0)  # the per-period pair's place
         self._draws = 2 * self._accel.astype(np.int64) + 2 * self._per_period  # a period's
         self._safe = 0  # calls of add that need no refill (each robot moves once a call)
-        n = fleet.which.shape[0]
         self._flat_rows = np.stack([self.rows, self.rows + n])  # (2, rows) in a (2, N) array
+
+    def taken(self, robots: np.ndarray) -> _SlipNoise:
+        """The draws of robots ``robots`` (ascending indexes into this fleet), each block
+        where it stands."""
+        new = object.__new__(_SlipNoise)
+        kept = np.flatnonzero(np.isin(self.rows, robots))  # noise rows kept
+        new.rows = np.searchsorted(robots, self.rows[kept])
+        new._rngs = [self._rngs[b] for b in kept.tolist()]
+        new._accel, new._per_period = self._accel[kept], self._per_period[kept]
+        new._block = np.ascontiguousarray(self._block[:, kept])  # _flat a view of it
+        new._used = self._used[kept]
+        new._layout(len(robots))
+        return new
 
     def _refill(self, which: np.ndarray) -> None:
         """Robots ``which`` (indexes into :attr:`rows`) have used their blocks up."""

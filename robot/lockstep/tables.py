@@ -4,6 +4,7 @@ the active command of every robot at once."""
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -44,6 +45,14 @@ class FleetTables:
     barrier_count: np.ndarray
     start_pose: np.ndarray
     sets_start: np.ndarray
+
+    def taken(self, rows: np.ndarray) -> FleetTables:
+        """The tables of robots ``rows`` (indexes into these robots; the flat tables are
+        shared)."""
+        return dataclasses.replace(
+            self, base=self.base[rows], size=self.size[rows],
+            barrier_base=self.barrier_base[rows], barrier_count=self.barrier_count[rows],
+            start_pose=self.start_pose[rows], sets_start=self.sets_start[rows])
 
     @staticmethod
     def of(programs: Sequence[Program]) -> FleetTables:
