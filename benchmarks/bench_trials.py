@@ -20,8 +20,9 @@ directory with trials/fitmodel.py and trials/neldermead.py, e.g. `git worktree a
 REV`), alternated in one process: `search_many` of the fit's first round on its real model
 (the paper profile's sensitivities, 60 starts; its halves on the pool), one half's
 `nelder_mead_many` (30 starts, 300 iterations) and the polish (1 start, 400 iterations) in
-this process; medians of --repeats, the old/new ratios, and whether both found the same
-points and values to the bit.
+this process (their CPU time, steadier than the wall clock on a shared machine); medians of
+--repeats, the old/new ratios, and whether both found the same points and values to the
+bit.
 """
 
 from __future__ import annotations
@@ -130,20 +131,20 @@ def search_ab(checkout: Path, repeats: int) -> None:
                 model = code.LinearModel(base, grads, np.zeros_like(base), BOUNDS, params)
                 t0 = time.perf_counter()
                 z, value = code.search_many(model, candidates, pool)
-                t1 = time.perf_counter()
+                t1, c1 = time.perf_counter(), time.process_time()
                 half, half_values = code.nelder_mead_many(model, np.array(candidates[:30]),
                                                           0.5, 300)
-                t2 = time.perf_counter()
+                c2 = time.process_time()
                 polished, polished_value = code.nelder_mead_many(model, z[None], 0.1, 400)
-                t3 = time.perf_counter()
+                c3 = time.process_time()
                 for part, took, got in (("search", t1 - t0, (z, np.float64(value))),
-                                        ("half", t2 - t1, (half, half_values)),
-                                        ("polish", t3 - t2, (polished, polished_value))):
+                                        ("half", c2 - c1, (half, half_values)),
+                                        ("polish", c3 - c2, (polished, polished_value))):
                     times[part][name].append(took)
                     found[part].add(b"".join(np.asarray(g).tobytes() for g in got))
-    for part, label in (("search", "search_many (halves on the pool, then the polish)"),
-                        ("half", "one half's nelder_mead_many, in process"),
-                        ("polish", "the polish, in process")):
+    for part, label in (("search", "search_many (halves on the pool, then the polish), wall"),
+                        ("half", "one half's nelder_mead_many, in process, CPU"),
+                        ("polish", "the polish, in process, CPU")):
         old_s, new_s = (statistics.median(times[part][n]) for n in ("old", "new"))
         print(f"{label}: old {old_s * 1e3:.1f} ms, new {new_s * 1e3:.1f} ms: "
               f"x{old_s / new_s:.2f}; the same points and values: {len(found[part]) == 1}")
