@@ -180,7 +180,7 @@ def run_jobs(jobs: Sequence[Job], *, workers: int | None = None,
     from :func:`make_pool` to use instead of starting one. ``engine``: ``auto`` (the kernel
     where it covers the maneuver and pays), ``scalar`` or ``batch``
     (:func:`trials.lockstep_runs.split_jobs`)."""
-    from trials.lockstep_runs import pieces, run_piece, split_jobs
+    from trials.lockstep_runs import pieces, run_piece, split_jobs, twin_jobs
 
     labels = [j.label for j in jobs]
     if len(set(labels)) != len(labels):
@@ -188,7 +188,10 @@ def run_jobs(jobs: Sequence[Job], *, workers: int | None = None,
     workers = default_workers() if workers is None else max(1, workers)
     kernel_jobs, scalar_jobs = split_jobs(jobs, engine)
     tasks: list[tuple[Callable[..., list[tuple[str, list[RunResult]]]], tuple[object, ...]]]
-    tasks = [(run_piece, (piece,)) for piece in pieces(kernel_jobs, workers)]
+    simulated, twins = twin_jobs(kernel_jobs)  # runs of the same simulation: run once
+    tasks = [(run_piece, (piece, {j.label: twins[j.label] for j, _, _ in piece
+                                  if j.label in twins}))
+             for piece in pieces(simulated, workers)]
     tasks += [(_run_chunk, (job, start, stop)) for job, start, stop in _chunks(scalar_jobs,
                                                                              workers)]
     total = sum(j.n for j in jobs)

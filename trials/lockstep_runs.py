@@ -136,9 +136,42 @@ def pieces(jobs: Sequence[Job], workers: int) -> list[Piece]:
     return out
 
 
-def run_piece(piece: Piece) -> list[tuple[str, list[RunResult]]]:
+def _simulation(job: Job) -> tuple[object, ...]:
+    """What a job's runs are simulated from: everything of the robot but its name, its
+    description, its measurement and its fit record (which only the measurement of a run's
+    end reads, in :func:`_measured`), the maneuver, the runs, the seed, the wear, the wait
+    and the traces kept."""
+    p = job.profile
+    return (p.geometry, p.timing, p.motion, p.controller, p.sonar, p.errors, p.plant,
+            job.maneuver, job.n, job.seed, job.record_first, job.obstacles, job.max_s,
+            job.driven_m, job.run_m)
+
+
+def twin_jobs(jobs: Sequence[Job]) -> tuple[list[Job], dict[str, list[Job]]]:
+    """(the jobs to simulate, and by the label of each the other jobs whose runs are the same
+    simulation, :func:`_simulation`): the fit's sensitivities include five profiles that
+    differ from the all-off one only in their measurement. A twin's runs are measured from
+    the simulated ones with its own measurement model and its own child streams, which is
+    what running it gives."""
+    first: dict[tuple[object, ...], Job] = {}
+    twins: dict[str, list[Job]] = {}
+    simulated: list[Job] = []
+    for j in jobs:
+        key = _simulation(j)
+        if key in first:
+            twins.setdefault(first[key].label, []).append(j)
+        else:
+            first[key] = j
+            simulated.append(j)
+    return simulated, twins
+
+
+def run_piece(piece: Piece, twins: dict[str, list[Job]] | None = None
+              ) -> list[tuple[str, list[RunResult]]]:
     """Carry out one fleet (see :func:`pieces`): (job label, its runs in run order) per job
-    part. A run that does not come to rest is returned as failed, as ``run_sim`` does."""
+    part, and per part of a job in ``twins`` (:func:`twin_jobs`), the same runs of each of
+    its twins. A run that does not come to rest is returned as failed, as ``run_sim``
+    does."""
     waits = {j.max_s for j, _, _ in piece}
     if len(waits) != 1:
         raise ValueError("the jobs of one fleet wait the same max_s for rest")
@@ -160,12 +193,14 @@ def run_piece(piece: Piece) -> list[tuple[str, list[RunResult]]]:
     fleet = Lockstep(profiles, programs, rngs, np.array(starts), np.array(driven, np.float64),
                      max_s=max_s, issue_ahead=OUTBOX_HIGH_WATER, telemetry=traced)
     out = fleet.run()
-    results = []
+    measured: list[tuple[Job, int, int, int]] = []  # job, runs lo..hi-1, first fleet row
     first = 0
-    for (j, lo, hi), children in zip(piece, _piece_rngs(piece, (0,)), strict=True):
-        results.append((j.label, _results(j, lo, hi, out, first, max_s, children)))
+    for j, lo, hi in piece:
+        measured += [(m, lo, hi, first) for m in [j, *(twins or {}).get(j.label, ())]]
         first += hi - lo
-    return results
+    streams = _piece_rngs([(j, lo, hi) for j, lo, hi, _ in measured], (0,))
+    return [(j.label, _results(j, lo, hi, out, row, max_s, children))
+            for (j, lo, hi, row), children in zip(measured, streams, strict=True)]
 
 
 def _piece_rngs(piece: Piece, spawn_key: tuple[int, ...] = ()
