@@ -17,7 +17,8 @@ fit``), each carried out by ``trials.lockstep_runs.run_piece`` in this process, 
 wall time of ``--repeats``: a round's fleet (4 maneuvers x 30 runs x 4 data seeds = 480
 runs, 905 periods) on the paper profile and with random slips on, the same with 16 runs, a
 3,600-run fleet, and the eight fleets of the first sensitivities (7,200 runs of 15 profiles,
-each run once). ``--tree`` imports the project from another checkout instead of this one.
+each run once, as ``run_jobs`` carries them out: since ``twin_jobs``, 4,800 simulated).
+``--tree`` imports the project from another checkout instead of this one.
 With ``--against OLD_CHECKOUT`` it runs that, alternately from OLD_CHECKOUT and from this
 checkout (separate processes, ``--rounds`` each), and prints each fleet's median times and
 their ratio, old / new.
@@ -130,11 +131,19 @@ def fit_pieces() -> dict[str, list]:
         sets.append(cal.with_values(off, {p: cal.STEP[p], **partners}))
     jobs = [job for k, profile in enumerate(sets) for s in cal.DATA_SEEDS
             for job in cal.trial_jobs(profile, 30, s, f"{k}:{s}:")]
-    return {"round 480 paper": [piece(paper, 30, cal.DATA_SEEDS)],
-            "round 480 slips": [piece(slips, 30, cal.DATA_SEEDS)],
-            "16 paper": [piece(paper, 4, (cal.DATA_SEEDS[0],))],
-            "3600 paper": [piece(paper, 900, (cal.DATA_SEEDS[0],))],
-            "sensitivities 7200": pieces(jobs, 2)}
+    try:  # as run_jobs carries them out: the runs of one simulation simulated once
+        from trials.lockstep_runs import twin_jobs
+    except ImportError:  # a checkout from before twin jobs
+        sensitivities = [(p, None) for p in pieces(jobs, 2)]
+    else:
+        simulated, twins = twin_jobs(jobs)
+        sensitivities = [(p, {j.label: twins[j.label] for j, _, _ in p if j.label in twins})
+                         for p in pieces(simulated, 2)]
+    return {"round 480 paper": [(piece(paper, 30, cal.DATA_SEEDS), None)],
+            "round 480 slips": [(piece(slips, 30, cal.DATA_SEEDS), None)],
+            "16 paper": [(piece(paper, 4, (cal.DATA_SEEDS[0],)), None)],
+            "3600 paper": [(piece(paper, 900, (cal.DATA_SEEDS[0],)), None)],
+            "sensitivities 7200": sensitivities}
 
 
 def fleets(repeats: int) -> dict[str, float]:
@@ -143,13 +152,13 @@ def fleets(repeats: int) -> dict[str, float]:
 
     best = {}
     for name, parts in fit_pieces().items():
-        for p in parts:
-            run_piece(p)  # parse and compile once
+        for p, twins in parts:
+            run_piece(p, *(() if twins is None else (twins,)))  # parse and compile once
         times = []
         for _ in range(repeats if len(parts) == 1 else max(1, repeats // 3)):
             t0 = time.perf_counter()
-            for p in parts:
-                run_piece(p)
+            for p, twins in parts:
+                run_piece(p, *(() if twins is None else (twins,)))
             times.append(time.perf_counter() - t0)
         best[name] = min(times)
     return best
