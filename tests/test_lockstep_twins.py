@@ -7,9 +7,9 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from robot.profile import load_profile
+from robot.profile import RobotProfile, load_profile
 from trials.batch import Job, run_jobs
-from trials.lockstep_runs import twin_jobs
+from trials.lockstep_runs import SIMULATED_FIELDS, UNSIMULATED_FIELDS, twin_jobs
 
 PAPER = load_profile("paper")
 
@@ -47,3 +47,9 @@ def test_jobs_that_differ_only_in_their_measurement_are_simulated_once_and_measu
     a, b = together["0:straight"], together["1:straight"]
     assert [r.true_end for r in a] == [r.true_end for r in b]
     assert [r.x_e_cm for r in a] != [r.x_e_cm for r in b]
+
+
+def test_every_field_of_a_profile_is_declared_simulated_or_not():
+    names = [f.name for f in dataclasses.fields(RobotProfile)]
+    assert sorted(SIMULATED_FIELDS + UNSIMULATED_FIELDS) == sorted(names)
+    assert not set(SIMULATED_FIELDS) & set(UNSIMULATED_FIELDS)

@@ -136,15 +136,21 @@ def pieces(jobs: Sequence[Job], workers: int) -> list[Piece]:
     return out
 
 
+SIMULATED_FIELDS: tuple[str, ...] = ("geometry", "timing", "motion", "controller", "sonar",
+                                     "errors", "plant")
+"""The fields of a ``RobotProfile`` that a run's simulation reads."""
+UNSIMULATED_FIELDS: tuple[str, ...] = ("name", "description", "measurement", "fit")
+"""The others: what only the measurement of a run's end reads (:func:`_measured`), or
+nothing does. Every field is in one of the two (tests/test_lockstep_twins.py), so that a
+field added to the profile cannot make two different simulations twins unnoticed."""
+
+
 def _simulation(job: Job) -> tuple[object, ...]:
-    """What a job's runs are simulated from: everything of the robot but its name, its
-    description, its measurement and its fit record (which only the measurement of a run's
-    end reads, in :func:`_measured`), the maneuver, the runs, the seed, the wear, the wait
-    and the traces kept."""
+    """What a job's runs are simulated from: the robot's :data:`SIMULATED_FIELDS`, the
+    maneuver, the runs, the seed, the wear, the wait and the traces kept."""
     p = job.profile
-    return (p.geometry, p.timing, p.motion, p.controller, p.sonar, p.errors, p.plant,
-            job.maneuver, job.n, job.seed, job.record_first, job.obstacles, job.max_s,
-            job.driven_m, job.run_m)
+    return (*(getattr(p, name) for name in SIMULATED_FIELDS), job.maneuver, job.n, job.seed,
+            job.record_first, job.obstacles, job.max_s, job.driven_m, job.run_m)
 
 
 def twin_jobs(jobs: Sequence[Job]) -> tuple[list[Job], dict[str, list[Job]]]:
