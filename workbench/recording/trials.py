@@ -154,6 +154,7 @@ def _log_traces(rec: Any, base: str, traced: list[RunResult], color: tuple[int, 
     """Each traced run's pose per tick and its whole path (one row per run)."""
     import rerun as rr
 
+    from workbench.recording.columns import ColumnKit
     from workbench.recording.entities import send_points, send_pose_rows, time_indexes
     from workbench.recording.geometry import body_outlines
     from workbench.recording.robot_streams import DEFAULT_BODY_CM
@@ -169,15 +170,16 @@ def _log_traces(rec: Any, base: str, traced: list[RunResult], color: tuple[int, 
     rec.log(f"{robot}/trail", rr.LineStrips2D.from_fields(
         radii=rr.Radius.ui_points(1.0), colors=(*color, 110)), static=True)
     strips = []
+    kit = ColumnKit()  # the columns' descriptors and types, made once for every run
     for r in traced:
         tr = r.trace
         assert tr is not None
         idx = [rr.TimeColumn(RUN, sequence=np.full(len(tr["time_s"]), r.run, dtype=np.int64)),
-               *time_indexes(tr["time_s"], None)]
+               *time_indexes(tr["time_s"], None, kit)]
         send_pose_rows(rec, f"{robot}/true", idx, mm_to_cm(tr["true_x_mm"]),
-                       mm_to_cm(tr["true_y_mm"]), tr["true_theta_rad"])
+                       mm_to_cm(tr["true_y_mm"]), tr["true_theta_rad"], kit=kit)
         send_points(rec, f"{robot}/estimate", idx, mm_to_cm(tr["est_x_mm"]),
-                    mm_to_cm(tr["est_y_mm"]))
+                    mm_to_cm(tr["est_y_mm"]), kit=kit)
         strip = mm_to_cm(np.column_stack((tr["true_x_mm"], tr["true_y_mm"]))[::TRAIL_EVERY])
         strips.append(strip)
         area.add(strip - reach_cm)  # the body drawn on the trail stays inside the frame
