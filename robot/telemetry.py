@@ -22,15 +22,17 @@ bit; tests/test_robot_telemetry.py).
 
 from __future__ import annotations
 
-import bisect
 import math
+import pickle
 import struct
 from collections import deque
 from collections.abc import Collection, Sequence
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, SupportsIndex
 
 import numpy as np
 
+from robot.change_log import ChangeLog
 from robot.frames import TWO_PI
 
 if TYPE_CHECKING:
@@ -98,61 +100,51 @@ _AT = {part: [STORED_INDEX[name] for name in part] for part in (PER_TICK, STATE,
 """Where each part's columns stand in a row of :data:`STORED`."""
 
 
-class _ChangeLog:
-    """Values that change now and then, kept once per change: entry ``i`` holds for rows
-    ``rows[i]`` up to the next entry's."""
+@dataclass(frozen=True)
+class TelemetryDrain:
+    """Rows taken out of a :class:`Telemetry` (:meth:`Telemetry.drain`) to be added to
+    another (:meth:`Telemetry.absorb`): a telemetry read in another process, fed by the
+    one a robot appends to.
 
-    def __init__(self, width: int) -> None:
-        self.width = width
-        self.rows: list[int] = []
-        self.values: list[bytes] = []  # packed, so that equal means the same bits
+    ``first_row``: the number of the first row; ``packed``: the rows' :data:`PER_TICK`
+    values, :data:`ROW` after :data:`ROW`; ``state`` and ``sonar``: the change-log entries
+    (row, packed values) noted for these rows; ``frames``: the path frames numbered since
+    the last drain (x_mm, y_mm, theta_rad, cos, sin); ``contacts``: the contacts since,
+    the newest :data:`CONTACTS_KEPT` of ``contact_count`` in all.
 
-    def note(self, row: int, packed: bytes) -> None:
-        """The values ``packed`` (``width`` float64s) hold from row ``row`` on (a no-op when
-        they hold already)."""
-        rows, values = self.rows, self.values
-        if values and packed == values[-1]:
-            return
-        if rows and rows[-1] == row:  # noted again before the row came
-            rows.pop()
-            values.pop()
-            if values and packed == values[-1]:
-                return
-        rows.append(row)
-        values.append(packed)
+    Picklable; with pickle protocol 5 ``packed`` goes out of band (a ``PickleBuffer``: a
+    writer given ``buffer_callback`` sends the rows' bytes as they are, without copying
+    them into the pickle)."""
 
-    def at(self, first: int, n: int) -> np.ndarray:
-        """The values of rows ``first`` .. ``first + n - 1``, (n, width) float64 (new)."""
-        values, counts = self._entries(first, n)
-        return np.repeat(values, counts, axis=0)
+    first_row: int
+    packed: bytes
+    state: tuple[tuple[int, bytes], ...]
+    sonar: tuple[tuple[int, bytes], ...]
+    frames: tuple[tuple[float, float, float, float, float], ...]
+    contacts: tuple[Contact, ...]
+    contact_count: int
 
-    def columns_at(self, first: int, n: int, which: Sequence[int]) -> list[np.ndarray]:
-        """Columns ``which`` of :meth:`at`, each (n,) float64 (new, contiguous)."""
-        values, counts = self._entries(first, n)
-        return [np.repeat(values[:, j], counts) for j in which]
+    def __post_init__(self) -> None:
+        if self.first_row < 0 or len(self.packed) % ROW.size:
+            raise ValueError(f"a telemetry drain of {len(self.packed)} bytes from row "
+                             f"{self.first_row}: not whole rows of {ROW.size} bytes")
 
-    def _entries(self, first: int, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """The entries that hold for rows ``first`` .. ``first + n - 1``, (k, width), and
-        how many of those rows each holds for, (k,)."""
-        rows = self.rows
-        if not rows:  # nothing noted (rows appended to the inbox alone)
-            return np.full((1, self.width), np.nan), np.array([n])
-        k0 = max(bisect.bisect_right(rows, first) - 1, 0)
-        k1 = max(bisect.bisect_left(rows, first + n), k0 + 1)  # the entries of the rows
-        values = np.frombuffer(b"".join(self.values[k0:k1]), dtype=np.float64)
-        starts = [max(row - first, 0) for row in rows[k0 + 1:k1]]
-        return values.reshape(-1, self.width), np.diff([0, *starts, n])
+    @property
+    def rows(self) -> int:
+        """How many rows it holds."""
+        return len(self.packed) // ROW.size
 
-    def release(self, before: int) -> None:
-        """Let go of the entries that hold only for rows before row ``before``."""
-        keep = bisect.bisect_right(self.rows, before) - 1
-        if keep > 0:
-            del self.rows[:keep], self.values[:keep]
+    def __reduce_ex__(self, protocol: SupportsIndex) -> tuple[Any, ...]:
+        packed: Any = self.packed
+        if int(protocol) >= 5:
+            packed = pickle.PickleBuffer(packed)
+        return (_drain, (self.first_row, packed, self.state, self.sonar, self.frames,
+                         self.contacts, self.contact_count))
 
-    def copy(self) -> _ChangeLog:
-        other = _ChangeLog(self.width)
-        other.rows, other.values = list(self.rows), list(self.values)
-        return other
+
+def _drain(first_row: int, packed: Any, *rest: Any) -> TelemetryDrain:
+    """A :class:`TelemetryDrain` unpickled (``packed`` any bytes-like object)."""
+    return TelemetryDrain(first_row, bytes(packed), *rest)
 
 
 class Telemetry:
@@ -169,8 +161,8 @@ class Telemetry:
         self._sealed: list[np.ndarray] = []
         self._staged: list[bytes] = []  # packed rows after the sealed ones
         self._released = 0  # rows at the start whose blocks were let go (release)
-        self._state = _ChangeLog(len(STATE))
-        self._sonar = _ChangeLog(len(SONAR))
+        self._state = ChangeLog(len(STATE))
+        self._sonar = ChangeLog(len(SONAR))
         self._frames: list[tuple[float, float, float, float, float]] = []
         self._frame_table: tuple[int, np.ndarray] | None = None  # of the first k frames
         self._last_frame: Pose | None = None  # the frame numbered last, and its number
@@ -179,6 +171,10 @@ class Telemetry:
         """The body's contacts with obstacles (``robot.contact.Contact``), oldest first: an
         event beside the rows, not a column (a contact is rare)."""
         self.contact_count = 0
+        self._frames_drained = 0  # frames and contacts given to drains so far (drain)
+        self._contacts_drained = 0
+        self._drained = False
+        self._absorbed = False
 
     def frame_number(self, frame: Pose) -> int:
         """The number of path frame ``frame`` (x_mm, y_mm, theta_rad in the reference frame)
@@ -356,6 +352,53 @@ class Telemetry:
         cols.update(self._derived(cols, names))
         return {name: cols[name] for name in names}
 
+    def drain(self) -> TelemetryDrain:
+        """Take every row kept out (they count as released: row numbers and ``len`` stay),
+        with what :meth:`absorb` needs to read them elsewhere: the change-log entries of
+        these rows, the frames and contacts added since the last drain. One ``bytes`` join
+        of the staged rows and a copy of the sealed blocks; the robot's inbox stays the same
+        list."""
+        first = self._released
+        stop = self._rows()
+        packed = b"".join([block.tobytes() for block in self._sealed] + self._staged)
+        self._sealed.clear()
+        del self._staged[:]  # the robot appends to this very list
+        self._released = stop
+        frames = tuple(self._frames[self._frames_drained:])
+        self._frames_drained = len(self._frames)
+        new_contacts = self.contact_count - self._contacts_drained
+        contacts = tuple(self.contacts)[len(self.contacts) - min(new_contacts,
+                                                                 len(self.contacts)):]
+        self._contacts_drained = self.contact_count
+        holding = not self._drained  # the first: with the entries that hold at its row 0
+        self._drained = True
+        out = TelemetryDrain(first, packed,
+                             tuple(self._state.entries(first, stop, holding=holding)),
+                             tuple(self._sonar.entries(first, stop, holding=holding)),
+                             frames, contacts, self.contact_count)
+        self._state.release(stop)
+        self._sonar.release(stop)
+        return out
+
+    def absorb(self, drain: TelemetryDrain) -> None:
+        """Add the rows of ``drain`` (:meth:`drain` of another telemetry, in order: each
+        drain starts where the last ended), as if they had been appended here."""
+        if not self._absorbed:  # the first: rows numbered from its start
+            self._released = drain.first_row
+            self._absorbed = True
+        if drain.first_row != self._rows():
+            raise ValueError(f"a telemetry drain from row {drain.first_row} given to a "
+                             f"telemetry of {self._rows()} rows")
+        self._state.extend(drain.state)
+        self._sonar.extend(drain.sonar)
+        size = ROW.size
+        packed = drain.packed
+        self._staged.extend(packed[i:i + size] for i in range(0, len(packed), size))
+        self._frames.extend(drain.frames)
+        for contact in drain.contacts:
+            self.contacts.append(contact)
+        self.contact_count = drain.contact_count
+
     def copy(self) -> Telemetry:
         """An independent copy."""
         other = Telemetry()
@@ -367,6 +410,9 @@ class Telemetry:
         other._last_frame, other._last_number = self._last_frame, self._last_number
         other.contacts = deque(self.contacts, maxlen=CONTACTS_KEPT)
         other.contact_count = self.contact_count
+        other._frames_drained, other._contacts_drained = (self._frames_drained,
+                                                          self._contacts_drained)
+        other._drained, other._absorbed = self._drained, self._absorbed
         return other
 
 

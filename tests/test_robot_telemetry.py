@@ -192,12 +192,13 @@ def test_released_blocks_are_let_go_and_the_rows_after_them_read_back_as_before(
     assert len(t) == len(rows) + 1 and np.array_equal(t.stored(len(rows)), rows[:1])
 
 
-def _random_session(seed: int):
+def _random_session(seed: int, after_tick=None):
     """A robot stopped by a wall its sonar sees, let go, stopped again and cancelled; then
     driven by a seeded random mix of every kind of command (paths, SPIN, VELOCITY, HOLD,
     CANCEL, manual moves, AUTO while the wheels still turn, LOGOFF, an ERROR, a bump and
     their acknowledgement), each followed by a few ticks or many. Every tick's state and
-    sonar as the robot holds them, taken after the tick."""
+    sonar as the robot holds them, taken after the tick; ``after_tick(robot)``, when given,
+    is called after every tick."""
     from robot import commands as c
     from robot.errors import CommandRefused
     from robot.profile import load_profile
@@ -253,6 +254,8 @@ def _random_session(seed: int):
             if until is not None and until():
                 break
             robot.tick()
+            if after_tick is not None:
+                after_tick(robot)
             frames[0] += frames[-1] is not ex.frame
             frames[-1] = ex.frame
             seen.append((ex.status_word, ex.active_seq, len(ex.fifo), *ex.path_pose,
