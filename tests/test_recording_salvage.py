@@ -47,13 +47,16 @@ def test_whole_messages_stop_before_a_message_cut_short():
 def killed_recording(tmp_path_factory) -> Path:
     """A real recording of a run killed with SIGKILL while it was writing: over 10 MB, so
     that at least two whole telemetry messages (an entity's batch of 65,536 rows, up to
-    about 4 MB) precede the kill."""
+    about 4 MB) precede the kill. Recorded in process (``WORKBENCH_RECORDER=inline``): a
+    run's own recording process closes the file whole when the run is killed
+    (tests/test_recording_forked.py), so a file without its footer is what a run killed
+    with its recording process (a power cut) leaves."""
     target = tmp_path_factory.mktemp("killed") / "patrol.rrd"
     path = partial_path(target)  # where a run writes until its recording is whole
     proc = subprocess.Popen(
         [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
-         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL)
+         "--max-s", "100000"], cwd=ROOT, env={**ENV, "WORKBENCH_RECORDER": "inline"},
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
         while not (path.exists() and path.stat().st_size > 10_000_000):

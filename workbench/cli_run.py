@@ -120,6 +120,7 @@ def _run_session(session: Session, stream: Any, program: Path, *, json_out: bool
     try:
         try:
             recorder = recorder_from_options(save, spawn, connect, name=program.name,
+                                             session=session,
                                              connect_url=connect_url)
             if recorder is not None:
                 recorder.attach(session)

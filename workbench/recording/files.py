@@ -169,6 +169,20 @@ class AtomicRecordingFile:
         finally:
             os.close(fd)
 
+    def leave(self) -> None:
+        """Flush the partial file to disk and let go of it without renaming it (the run it
+        recorded died: its data stays in the partial file, whole, and the target as it
+        was)."""
+        if self._fd is None:
+            return
+        self._stop_syncing()
+        fd, self._fd = self._fd, None
+        try:
+            with contextlib.suppress(OSError):
+                os.fsync(fd)
+        finally:
+            os.close(fd)
+
     def discard(self) -> None:
         """Give up the partial file without touching the target (nothing was recorded)."""
         if self._fd is None:

@@ -157,6 +157,15 @@ class PathLine:
     label: str
 
 
+PATH_COMMANDS: tuple[type[Command], ...] = (c.Go, c.GoRel, c.Stop)
+"""The commands that give a robot a path line (:meth:`PathTracker.add`)."""
+
+
+def draws_path(command: Command) -> bool:
+    """True when ``command`` gives its robot a path line (GO, GOREL, STOP)."""
+    return isinstance(command, PATH_COMMANDS)
+
+
 class PathTracker:
     """The path frames a robot was given, rebuilt from its commands as the executive does.
 
@@ -173,7 +182,7 @@ class PathTracker:
         self._strips_cm = np.zeros((0, 2, 2))  # of the first lines, made by strips_cm
 
     def add(self, command: Command, robot_xy_mm: tuple[float, float] | None) -> bool:
-        """Take one command; True when it added a path line."""
+        """Take one command; True when it added a path line (:func:`draws_path`)."""
         if isinstance(command, c.Go):
             frame: Pose = (command.x_mm, command.y_mm, command.theta_rad)
             end_x = command.exit_mm

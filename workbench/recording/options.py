@@ -9,14 +9,16 @@ has no options with an optional value (its ``flag_value`` is deprecated and igno
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, overload
 
 import typer
 
 from workbench.recording import DEFAULT_CONNECT_URL
 
 if TYPE_CHECKING:
+    from workbench.recording.forked import ForkedRecorder
     from workbench.recording.recorder import SessionRecorder
+    from workbench.session import Session
 
 SaveOption = Annotated[Path | None, typer.Option(
     "--save", help="Record the session to this Rerun file (.rrd).", metavar="FILE.rrd")]
@@ -31,16 +33,49 @@ ConnectUrlOption = Annotated[str | None, typer.Option(
          "HOST:PORT or PORT).")]
 
 
+@overload
 def recorder_from_options(save: Path | None, spawn: bool, connect: bool | str | None,
-                          name: str | None = None, connect_url: str | None = None
-                          ) -> SessionRecorder | None:
+                          name: str | None = None, connect_url: str | None = None,
+                          session: None = None) -> SessionRecorder | None: ...
+
+
+@overload
+def recorder_from_options(save: Path | None, spawn: bool, connect: bool | str | None,
+                          name: str | None = None, connect_url: str | None = None, *,
+                          session: Session) -> SessionRecorder | ForkedRecorder | None: ...
+
+
+def recorder_from_options(save: Path | None, spawn: bool, connect: bool | str | None,
+                          name: str | None = None, connect_url: str | None = None,
+                          session: Session | None = None
+                          ) -> SessionRecorder | ForkedRecorder | None:
     """A recorder for the options given, or None when none asks for one (raises
     ``RecordingError`` when a file can't be written or no viewer listens). ``connect`` is
-    the flag (True: the local viewer) or, for callers with their own option, a URL."""
+    the flag (True: the local viewer) or, for callers with their own option, a URL.
+    Given the ``session`` it will record, a session saved to a file alone is recorded in a
+    child process where it can be (:mod:`workbench.recording.forked`)."""
     url = connect_url or (connect if isinstance(connect, str) and connect else None) or (
         DEFAULT_CONNECT_URL if connect is True else None)
     if save is None and not spawn and url is None:
         return None
+    if save is not None and session is not None:
+        from workbench.recording.forked import (
+            RECORDER_ENV,
+            ForkedRecorder,
+            recorder_choice,
+            why_not_forked,
+        )
+
+        choice = recorder_choice()
+        if choice != "inline":
+            reason = why_not_forked(session, viewer=spawn or url is not None)
+            if reason is None:
+                return ForkedRecorder.open(save=save, name=name)
+            if choice == "forked":
+                from workbench.errors import RecordingError
+
+                raise RecordingError(f"{save}: cannot record this session in a child process"
+                                     f" ({RECORDER_ENV}=forked): {reason}")
     from workbench.recording.recorder import SessionRecorder
     from workbench.recording.sinks import connect_url as full_url
 

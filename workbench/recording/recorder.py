@@ -349,9 +349,10 @@ class SessionRecorder:
 
     # ------------------------------------------------------------------ closing
 
-    def close(self) -> None:
+    def close(self, *, keep_partial: bool = False) -> None:
         """Send what is left, detach from the session, flush and close every sink (the
-        file gets its footer and is renamed into place). Safe to call twice. A Ctrl-C or
+        file gets its footer and is renamed into place; ``keep_partial``: left under its
+        partial name, as a run that died leaves it). Safe to call twice. A Ctrl-C or
         SIGTERM meanwhile waits until the file is in place (then raises KeyboardInterrupt)."""
         if self._closed:
             return
@@ -377,7 +378,9 @@ class SessionRecorder:
                 except Exception as exc:  # a viewer that went away: rerun raises RuntimeError
                     failure = exc
                 self.rec.disconnect()
-                if self.file is not None:
+                if self.file is not None and keep_partial:
+                    self.file.leave()
+                elif self.file is not None:
                     self.file.commit()
         if failure is not None:
             first = str(failure).strip().splitlines()[0] if str(failure).strip() else \

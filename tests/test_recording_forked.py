@@ -1,0 +1,193 @@
+"""A session recorded in a child process (``workbench.recording.forked``) holds what the
+same session recorded in process holds; bad paths, a child that dies, a session's process
+that dies and a failure in the child each end in one clear message and a whole file."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.console_helpers import workbench_exe
+from tests.recording_content import content_digest
+from tests.test_recording_square import ROUND3, room_around_square
+from workbench.errors import RecordingError
+from workbench.programs import load_program
+from workbench.recording.files import partial_path
+from workbench.recording.forked import (
+    BATCH_STEPS,
+    ForkedRecorder,
+    RecordingServer,
+    why_not_forked,
+)
+from workbench.recording.mirror import Batch
+from workbench.recording.options import recorder_from_options
+from workbench.recording.recorder import SessionRecorder
+from workbench.runner import make_session
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "RERUN_ANALYTICS": "false"}
+
+
+def _record(path: Path, recorder_class, program: str, *, layout: bool, robots: int = 1,
+            **options):
+    """Run ``program`` (examples/) on the paper profile, recorded to ``path``."""
+    session = make_session(["1=sim"] if layout else [], profile=str(ROUND3), seed=7)
+    if layout:
+        room = room_around_square()
+        session.layout = room
+        session.handles[1].robot.obstacles = room.to_obstacles()
+    recorder = recorder_class.open(save=path, name=program, **options)
+    recorder.attach(session)
+    try:
+        session.execute(load_program(ROOT / "examples" / program))
+    finally:
+        recorder.close()
+        session.close()
+    return session
+
+
+@pytest.mark.parametrize(("program", "layout", "robots"), [
+    ("square.rob", True, 1), ("two_robots.rob", False, 2)])
+def test_a_session_recorded_in_a_child_holds_what_it_holds_recorded_in_process(
+        tmp_path, program, layout, robots):
+    """The square in the room (sonar, console, paths, grid) and two robots, the second
+    joining mid-session: every entity's rows, times and values are those of the same
+    session recorded in process with batches as often (the trail is drawn a stretch a
+    batch)."""
+    inline, forked = tmp_path / "inline.rrd", tmp_path / "forked.rrd"
+    _record(inline, SessionRecorder, program, layout=layout,
+            batch_rows=BATCH_STEPS * robots)
+    _record(forked, ForkedRecorder, program, layout=layout)
+    want, got = content_digest(inline), content_digest(forked)
+    assert len(want) > 40
+    assert got == want
+    assert not partial_path(forked).exists()
+    done = subprocess.run(["rerun", "rrd", "verify", str(forked)], capture_output=True,
+                          text=True, timeout=60, env=ENV)
+    assert done.returncode == 0, done.stderr
+
+
+def test_a_path_that_cannot_be_written_is_refused_at_open_naming_it(tmp_path):
+    where = tmp_path / "no-such-dir" / "x.rrd"
+    with pytest.raises(RecordingError, match=r"x\.rrd: cannot save the recording: no "
+                                             r"directory .*no-such-dir"):
+        ForkedRecorder.open(save=where)
+    again = tmp_path / "fine.rrd"  # the child is ready for the next one
+    _record(again, ForkedRecorder, "square.rob", layout=True)
+    assert again.stat().st_size > 100_000
+
+
+def test_a_child_that_dies_mid_session_is_an_error_naming_the_file(tmp_path):
+    path = tmp_path / "dies.rrd"
+    session = make_session(["1=sim"], profile="ideal", seed=0)
+    recorder = ForkedRecorder.open(save=path, batch_steps=50)
+    recorder.attach(session)
+    os.kill(recorder.server.pid, signal.SIGKILL)
+    deadline = time.monotonic() + 30  # a process takes a while to end (its memory, threads)
+    while recorder.server.alive():
+        assert time.monotonic() < deadline, "the recording process did not end"
+        time.sleep(0.01)
+    with pytest.raises(RecordingError) as caught:
+        session.execute(load_program(ROOT / "examples" / "square.rob"))
+    message = str(caught.value)
+    assert message.startswith(f"{path}: the recording process {recorder.server.pid} ended "
+                              "(killed by signal 9)")
+    assert str(partial_path(path)) in message
+    recorder.close()  # stopped already: nothing more to say
+    again = tmp_path / "next.rrd"  # a new child for the next recording
+    _record(again, ForkedRecorder, "square.rob", layout=True)
+    assert RecordingServer.shared().pid != recorder.server.pid
+    assert again.stat().st_size > 100_000
+
+
+def test_a_failure_in_the_child_is_said_once_and_the_child_goes_on(tmp_path):
+    """A batch the child cannot apply (rows out of order): the session hears of it at its
+    close, once, and the child takes the next recording."""
+    path = tmp_path / "bad.rrd"
+    session = make_session(["1=sim"], profile="ideal", seed=0)
+    recorder = ForkedRecorder.open(save=path)
+    recorder.attach(session)
+    session.execute(load_program(ROOT / "examples" / "square.rob"))
+    telemetry = session.handles[1].telemetry()
+    assert telemetry is not None
+    drain = telemetry.drain()
+    recorder.server.send("batch", Batch(session.now_s, drains=((1, drain),)))
+    recorder.server.send("batch", Batch(session.now_s, drains=((1, drain),)))  # again
+    with pytest.raises(RecordingError, match=r"bad\.rrd: the recording process failed: "
+                                             r"ValueError: a telemetry drain from row 0"):
+        recorder.close()
+    assert partial_path(path).exists()  # what it got, left under the partial name
+    again = tmp_path / "next.rrd"
+    _record(again, ForkedRecorder, "square.rob", layout=True)
+    assert again.stat().st_size > 100_000
+
+
+def test_sessions_a_child_cannot_record_are_recorded_in_process(tmp_path, monkeypatch):
+    paced = make_session(["1=sim"], profile="ideal", seed=0, realtime=True)
+    bare = make_session(["1=sim"], profile="ideal", seed=0, record=False)
+    plain = make_session(["1=sim"], profile="ideal", seed=0)
+    assert why_not_forked(paced, viewer=False) == "the session runs on the wall clock"
+    assert why_not_forked(bare, viewer=False) == "robot 1 keeps no telemetry (it is polled)"
+    assert why_not_forked(plain, viewer=True) == "a viewer watches the session"
+    assert why_not_forked(plain, viewer=False) is None
+    save = tmp_path / "x.rrd"
+    chosen = recorder_from_options(save, False, None, session=paced)
+    assert isinstance(chosen, SessionRecorder)
+    chosen.close()
+    chosen = recorder_from_options(save, False, None, session=plain)
+    assert isinstance(chosen, ForkedRecorder)
+    chosen.close()
+    monkeypatch.setenv("WORKBENCH_RECORDER", "inline")
+    chosen = recorder_from_options(save, False, None, session=plain)
+    assert isinstance(chosen, SessionRecorder)
+    chosen.close()
+    monkeypatch.setenv("WORKBENCH_RECORDER", "forked")
+    with pytest.raises(RecordingError, match=r"x\.rrd: cannot record this session in a "
+                                             r"child process \(WORKBENCH_RECORDER=forked\): "
+                                             r"the session runs on the wall clock"):
+        recorder_from_options(save, False, None, session=paced)
+
+
+def test_an_unknown_recorder_choice_is_one_line_from_the_command(tmp_path, workbench_cli):
+    done = workbench_cli("run", str(ROOT / "examples" / "square.rob"), "--save",
+                         str(tmp_path / "x.rrd"), env={"WORKBENCH_RECORDER": "fork"})
+    assert done.returncode != 0
+    assert done.stderr.strip() == ("workbench: error: WORKBENCH_RECORDER='fork': not one of auto, "
+                                   "inline, forked")
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_a_run_killed_leaves_its_recording_whole_under_the_partial_name(tmp_path):
+    """SIGKILL to `workbench run --save` (its recording process lives on): the file asked
+    for is not written, and the partial file holds every batch sent, with its footer (rerun
+    verifies it: no salvage needed)."""
+    target = tmp_path / "patrol.rrd"
+    partial = partial_path(target)
+    proc = subprocess.Popen(
+        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
+         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (partial.exists() and partial.stat().st_size > 2_000_000):
+            assert proc.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline, "the recording did not grow"
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+    assert proc.returncode == -signal.SIGKILL
+    deadline = time.monotonic() + 60
+    while True:  # the child closes the file once it sees the run gone
+        done = subprocess.run(["rerun", "rrd", "verify", str(partial)], capture_output=True,
+                              text=True, timeout=60, env=ENV)
+        if done.returncode == 0 or time.monotonic() > deadline:
+            break
+        time.sleep(0.1)
+    assert done.returncode == 0, done.stderr
+    assert not target.exists()
