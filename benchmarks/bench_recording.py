@@ -10,10 +10,12 @@
 
 overhead: one simulated robot (ideal profile) drives the square ``--laps`` times: the session
 alone (keeping no telemetry, as ``workbench run`` without ``--save`` does), the same keeping
-its per-tick telemetry, and recorded by a ``SessionRecorder`` to a file (a new one each time;
-``--overwrite``: over the last run's, so that closing also deletes it); interleaved so that
-the machine's load hits all alike, best of ``--repeats``. Prints the wall and CPU time (CPU
-counts rerun's own threads too) and the ratios, measured in this one run. The library is the
+its per-tick telemetry, recorded in process by a ``SessionRecorder`` to a file (a new one
+each time; ``--overwrite``: over the last run's, so that closing also deletes it), and
+recorded in a child process by a ``ForkedRecorder`` (what ``workbench run --save`` uses);
+interleaved so that the machine's load hits all alike, best of ``--repeats``, each timed from
+the first step to the file closed and in place. Prints the wall and CPU time (CPU counts
+rerun's own threads and the child too) and the ratios, measured in this one run. The library is the
 one importable here: run this file with another checkout's Python to measure that checkout.
 
 send: the recorder's send path alone, with nothing ticking beside it: the square's
@@ -79,66 +81,100 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None,
     import math
 
     from robot import commands as c
-    from workbench.recording.recorder import SessionRecorder
-    from workbench.runner import make_session
 
     square = [c.Go(1000.0, 0.0, 0.0, -200.0),
               *[c.GoRel(0.0, 1000.0, math.pi / 2, -200.0)] * 3,
               c.Stop(0.0, 0.0, -math.pi / 2)]
-    stream = [(1, c.Logon())] + [(1, cmd) for _ in range(laps) for cmd in square]
+    runs = _OverheadRuns([(1, c.Logon())] + [(1, cmd) for _ in range(laps) for cmd in square],
+                         batch_rows)
+    kinds = ["alone", "telemetry", "recorded"] + (["forked"] if runs.forked_class else [])
+    cases: dict[str, list[tuple[float, float, float, float]]] = {k: [] for k in kinds}
+    with tempfile.TemporaryDirectory() as tmp:
+        save = Path(tmp) / "bench.rrd"
+        runs.run("recorded", save)  # warm-up: imports, first file
+        if runs.forked_class:
+            runs.run("forked", Path(tmp) / "bench-forked.rrd")  # and the child's fork
+        for i in range(repeats):  # interleaved, so the machine's load hits all alike
+            if not overwrite:  # a new file each time: not the time to delete the last one
+                save.unlink()
+                save = Path(tmp) / f"bench-{i}.rrd"
+            for kind in kinds:
+                path = {"recorded": save, "forked": Path(tmp) / f"bench-forked-{i}.rrd"}
+                cases[kind].append(runs.run(kind, path.get(kind)))
+        size = save.stat().st_size
+    _print_overhead(laps, repeats, cases, size, runs)
 
-    def session(telemetry: bool) -> object:
+
+class _OverheadRuns:
+    """One run of the square each call, as ``kind``: ``alone``, ``telemetry``,
+    ``recorded`` (in process) or ``forked`` (in the child); what the recorded runs' closes
+    took, kept."""
+
+    def __init__(self, stream: list[Any], batch_rows: int | None) -> None:
+        from workbench.recording.recorder import SessionRecorder
+
+        self.stream = stream
+        self.options = {} if batch_rows is None else {"batch_rows": batch_rows}
+        self.inline_class = SessionRecorder
+        try:  # a checkout that records saved sessions in a child process
+            from workbench.recording.forked import ForkedRecorder
+            self.forked_class: Any = ForkedRecorder
+        except ImportError:
+            self.forked_class = None
+        self.in_rerun: list[float] = []  # per run in process: its thread's time in rerun
+        self.tails: list[dict[str, float]] = []  # per run in process: the tail and its parts
+        self.forked_tails: list[float] = []  # per run in the child: the tail
+
+    def session(self, telemetry: bool) -> Any:
+        from workbench.runner import make_session
+
         try:  # a checkout whose unrecorded sessions keep no telemetry
             return make_session(["1=sim"], profile="ideal", seed=0, max_s=1e6,
                                 record=telemetry)
         except TypeError:  # an older one: every simulated robot keeps it
             return make_session(["1=sim"], profile="ideal", seed=0, max_s=1e6)
 
-    in_rerun: list[float] = []  # per recorded run: the session thread's time in rerun's calls
-
-    def timing_rerun(rec: Any) -> None:
-        spent = _time_calls(rec, ("send_columns", "log", "send_blueprint"))
-        in_rerun.append(0.0)
-        rec.spent = spent
-
-    tails: list[dict[str, float]] = []  # per recorded run: the wall time from the last tick
-    # to the file closed, and its parts
-
-    def run(save: Path | None, telemetry: bool) -> tuple[float, float, float, float]:
-        s: Any = session(telemetry)
-        options = {} if batch_rows is None else {"batch_rows": batch_rows}
-        recorder = SessionRecorder.open(save=save, **options) if save else None
-        tail: dict[str, float] = {}
+    def run(self, kind: str, save: Path | None) -> tuple[float, float, float, float]:
+        """(simulated s, wall s, CPU s of every thread and the child, main thread's CPU s)
+        from the first step to the file closed and in place."""
+        s = self.session(kind != "alone")
+        recorder: Any = None
+        if kind == "forked":
+            recorder = self.forked_class.open(save=save)
+        elif kind == "recorded":
+            recorder = self.inline_class.open(save=save, **self.options)
+            recorder.rec.spent = _time_calls(recorder.rec, ("send_columns", "log",
+                                                            "send_blueprint"))
         if recorder:
-            timing_rerun(recorder.rec)
             recorder.attach(s)
+        child0 = _child_cpu(recorder) if kind == "forked" else 0.0
         t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
         try:
-            s.execute(stream)
+            s.execute(self.stream)
         finally:
             if recorder:
-                tail["last_tick"] = time.perf_counter()
-                _timing_close(recorder, tail)
-                recorder.close()
-                tail["closed"] = time.perf_counter()
-                in_rerun[-1] = recorder.rec.spent[0]
-                tails.append(tail)
-        return (s.now_s, time.perf_counter() - t0, time.process_time() - c0,
-                time.thread_time() - m0)
+                self._close(kind, recorder)
+        cpu = time.process_time() - c0
+        if kind == "forked":
+            cpu += _child_cpu(recorder) - child0
+        return (s.now_s, time.perf_counter() - t0, cpu, time.thread_time() - m0)
 
-    cases: dict[str, list[tuple[float, float, float, float]]] = {
-        "alone": [], "telemetry": [], "recorded": []}
-    with tempfile.TemporaryDirectory() as tmp:
-        save = Path(tmp) / "bench.rrd"
-        run(save, True)  # warm-up: imports, first file
-        for i in range(repeats):  # interleaved, so the machine's load hits all alike
-            cases["alone"].append(run(None, False))
-            cases["telemetry"].append(run(None, True))
-            if not overwrite:  # a new file each time: not the time to delete the last one
-                save.unlink()
-                save = Path(tmp) / f"bench-{i}.rrd"
-            cases["recorded"].append(run(save, True))
-        size = save.stat().st_size
+    def _close(self, kind: str, recorder: Any) -> None:
+        tail = {"last_tick": time.perf_counter()}
+        if kind == "recorded":
+            _timing_close(recorder, tail)
+        recorder.close()
+        tail["closed"] = time.perf_counter()
+        if kind == "forked":
+            self.forked_tails.append(tail["closed"] - tail["last_tick"])
+        else:
+            self.in_rerun.append(recorder.rec.spent[0])
+            self.tails.append(tail)
+
+
+def _print_overhead(laps: int, repeats: int,
+                    cases: dict[str, list[tuple[float, float, float, float]]], size: int,
+                    runs: _OverheadRuns) -> None:
     sim_s = cases["alone"][0][0]
     wall = {k: min(r[1] for r in v) for k, v in cases.items()}
     cpu = {k: min(r[2] for r in v) for k, v in cases.items()}
@@ -147,19 +183,21 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None,
           f"ticks), best of {repeats}, {load()}")
     labels = {"alone": "session alone (no telemetry, as `run` without --save)",
               "telemetry": "session keeping its telemetry, not recorded",
-              "recorded": "session recorded to a file (SessionRecorder)"}
-    for key, label in labels.items():
-        print(f"  {label:54s} wall {wall[key]:6.3f} s  cpu {cpu[key]:6.3f} s  "
+              "recorded": "recorded in process (SessionRecorder)",
+              "forked": "recorded in a child (ForkedRecorder: `run --save`)"}
+    for key in cases:
+        print(f"  {labels[key]:54s} wall {wall[key]:6.3f} s  cpu {cpu[key]:6.3f} s  "
               f"main thread {main[key]:6.3f} s")
     print(f"  file {size / 1e6:.2f} MB ({size / (sim_s / 0.01):.0f} B per tick)")
-    for base in ("alone", "telemetry"):
-        print(f"  recorded / {base:9s}: wall {wall['recorded'] / wall[base]:.2f}x, "
-              f"cpu {cpu['recorded'] / cpu[base]:.2f}x, main thread "
-              f"{main['recorded'] / main[base]:.2f}x")
-    print("  (main thread: the session's own thread; rerun encodes and writes on threads of "
-          "its own, in parallel on a free core)")
+    for key in ("recorded", "forked"):
+        for base in ("alone", "telemetry") if key in cases else ():
+            print(f"  {key:8s} / {base:9s}: wall {wall[key] / wall[base]:.2f}x, "
+                  f"cpu {cpu[key] / cpu[base]:.2f}x, main thread "
+                  f"{main[key] / main[base]:.2f}x")
+    print("  (main thread: the session's own thread; cpu: every thread, the child's too; "
+          "rerun encodes and writes on threads of its own, in parallel on a free core)")
     ticks = sim_s / 0.01
-    rerun_main = min(in_rerun[1:])
+    rerun_main = min(runs.in_rerun[1:])
     parts = {"the telemetry row (kept, not recorded - alone)":
              main["telemetry"] - main["alone"],
              "the recorder's own work (main thread, outside rerun)":
@@ -167,12 +205,23 @@ def overhead(laps: int, repeats: int, batch_rows: int | None = None,
              "rerun's calls on the session's thread": rerun_main,
              "rerun's own threads (cpu - main thread)":
              (cpu["recorded"] - main["recorded"]) - (cpu["telemetry"] - main["telemetry"])}
-    print(f"  where a recorded run's time goes beyond the session alone ({main['alone']:.3f} s, "
-          f"{main['alone'] / ticks * 1e6:.2f} us a tick):")
+    print(f"  where a run recorded in process spends its time beyond the session alone "
+          f"({main['alone']:.3f} s, {main['alone'] / ticks * 1e6:.2f} us a tick):")
     for label, seconds in parts.items():
         print(f"    {label:54s} {seconds:6.3f} s  {seconds / ticks * 1e6:5.2f} us a tick  "
               f"{seconds / main['alone']:5.1%} of alone")
-    _print_tail(tails[1:])  # not the warm-up's
+    _print_tail(runs.tails[1:])  # not the warm-up's
+    if runs.forked_tails:
+        spans = sorted(runs.forked_tails[1:])
+        print(f"  recorded in a child: the tail at close, median of {len(spans)}: "
+              f"{spans[len(spans) // 2] * 1e3:.1f} ms (the last rows sent, converted and "
+              "sent to rerun in the child, the footer, the rename)")
+
+
+def _child_cpu(recorder: Any) -> float:
+    """The CPU seconds (user + system) the recording child of ``recorder`` has used."""
+    fields = Path(f"/proc/{recorder.server.pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _time_calls(rec: Any, names: tuple[str, ...]) -> list[float]:
