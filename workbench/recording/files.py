@@ -10,7 +10,9 @@ Writing: rerun writes to ``NAME.partial.rrd`` beside the file asked for; when th
 is closed (its footer written) the partial file is flushed to disk and renamed over
 ``NAME.rrd`` in one step. A run that is killed leaves ``NAME.rrd`` as it was (absent, or the
 good recording of an earlier run) and its data in ``NAME.partial.rrd``, which ``replay`` and
-``view`` still read up to its last whole message. While a run writes the partial file it holds
+``view`` still read up to its last whole message (a session recorded in a child process,
+:mod:`workbench.recording.forked`, has the child close that file whole when the session's
+process dies: :meth:`AtomicRecordingFile.leave`). While a run writes the partial file it holds
 an exclusive lock on it, so two runs saving to the same name do not write one file at once.
 
 Making the file durable at the end costs time in proportion to what is not yet on disk (about
