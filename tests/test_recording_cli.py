@@ -1,5 +1,6 @@
 """The recording options of `workbench run`, `workbench replay`, bad files, SIGTERM, and the
-promise that `--help` and `check` load neither rerun nor pandas."""
+promise that `--help`, `check` and a simulated run's `--save` load neither rerun nor pandas
+(in the run's own process)."""
 
 from __future__ import annotations
 
@@ -229,6 +230,15 @@ def test_help_loads_neither_rerun_nor_pandas():
 def test_check_loads_neither_rerun_nor_pandas():
     loaded = _imports_after(_run_app(["check", str(SQUARE)]))
     assert loaded == {"rerun": False, "pandas": False, "pyarrow": False}
+
+
+def test_run_save_of_simulated_robots_loads_neither_rerun_nor_pandas_in_the_run(tmp_path):
+    """The recording child imports rerun while the session runs; the run's own process
+    never does, and the file is whole when the command returns."""
+    path = tmp_path / "sq.rrd"
+    loaded = _imports_after(_run_app(["run", str(SQUARE), "--save", str(path)]))
+    assert loaded == {"rerun": False, "pandas": False, "pyarrow": False}
+    assert verify(path).returncode == 0
 
 
 def test_view_and_replay_help_load_nothing_heavy():

@@ -191,3 +191,40 @@ def test_a_run_killed_leaves_its_recording_whole_under_the_partial_name(tmp_path
         time.sleep(0.1)
     assert done.returncode == 0, done.stderr
     assert not target.exists()
+
+
+def _children(pid: int) -> list[int]:
+    found: list[int] = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        found += [int(c) for c in (task / "children").read_text().split()]
+    return found
+
+
+def test_a_run_whose_recording_process_dies_says_so_once_and_never_that_it_saved(tmp_path):
+    """`workbench run --save` whose recording child is killed mid-run: exit 1, one line
+    naming the file, the process and where the data is; no "recording saved" line, no
+    traceback."""
+    target = tmp_path / "patrol.rrd"
+    proc = subprocess.Popen(
+        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
+         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        partial = partial_path(target)
+        while not (partial.exists() and partial.stat().st_size > 1_000_000):
+            assert proc.poll() is None, "the run ended before its recorder could be killed"
+            assert time.monotonic() < deadline, "the recording did not grow"
+            time.sleep(0.02)
+        (child,) = _children(proc.pid)
+        os.kill(child, signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 1, err
+    assert err.strip() == (f"workbench: error: {target}: the recording process {child} ended "
+                           f"(killed by signal 9) (what was recorded is in {partial})")
+    assert "recording saved" not in out
+    assert not target.exists()

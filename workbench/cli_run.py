@@ -141,7 +141,8 @@ def _run_session(session: Session, stream: Any, program: Path, *, json_out: bool
         raise Interrupted.of(exc, f"workbench run {program} at session time "
                                   f"{session.now_s:.2f} s{kept}") from None
     report = final_report(session)
-    saved = str(save) if save is not None else None
+    whole = recorder is not None and recorder.whole  # a failed one is not said saved
+    saved = str(save) if save is not None and whole else None
     if json_out:
         report.update(ok=failure is None, replies=list(replies.kept),
                       replies_total=replies.total)

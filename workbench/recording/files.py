@@ -122,6 +122,28 @@ class AtomicRecordingFile:
         out._fd = fd
         return out
 
+    @classmethod
+    def adopt(cls, target: Path, fd: int) -> AtomicRecordingFile:
+        """The partial file of ``target`` already opened and locked by another process,
+        which sent its descriptor ``fd`` (:meth:`hand_over`): this one writes and commits
+        it."""
+        out = cls(target)
+        out._fd = fd
+        return out
+
+    def fileno(self) -> int:
+        """The partial file's descriptor (to send to the process that will write it)."""
+        if self._fd is None:
+            raise ValueError(f"{self.partial}: not open")
+        return self._fd
+
+    def hand_over(self) -> None:
+        """Let go of the partial file once its descriptor went to another process (which
+        holds the lock with it now): closed here, neither renamed nor deleted."""
+        if self._fd is not None:
+            fd, self._fd = self._fd, None
+            os.close(fd)
+
     def sync_soon(self) -> None:
         """Have what was written so far go to disk, on a thread of its own (the caller does
         not wait; a request while one is under way is served when it ends), so that

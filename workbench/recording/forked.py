@@ -12,14 +12,17 @@ attached to a mirror of the session, on the other core. Closing sends the rest a
 the child has closed the file and put it in place.
 
 The child is forked once per process, at the first recording made this way
-(:class:`RecordingServer`), with rerun imported already, and makes one recording after
-another. Forked once, not at each recording: a fork makes the memory both processes hold
-copy-on-write, and a process that already freed and reuses much memory (a benchmark, a test
-run) would pay a page copy for each page it writes again (about 0.08x of a session's time,
-measured). It ignores Ctrl-C (the session closes the recording). If the session's process
-dies, the child closes the recording with every row it was sent and leaves it under its
-partial name (``NAME.partial.rrd``, whole, with its footer: the file asked for stays as it
-was, as :mod:`workbench.recording.files` promises of a run that died).
+(:class:`RecordingServer`), and makes one recording after another. It imports rerun itself,
+while the session runs: the session's process never imports it (``workbench run --save``
+starts as fast as without). The session opens and locks the partial file (a bad name is
+refused at once) and hands its descriptor over with the ``open`` message. Forked once, not
+at each recording: a fork makes the memory both processes hold copy-on-write, and a process
+that already freed and reuses much memory (a benchmark, a test run) would pay a page copy for
+each page it writes again (0.06-0.07x of a session's time, measured). It ignores Ctrl-C (the
+session closes the recording). If the session's process dies, the child closes the recording
+with every row it was sent and leaves it under its partial name (``NAME.partial.rrd``, whole,
+with its footer: the file asked for stays as it was, as :mod:`workbench.recording.files`
+promises of a run that died).
 
 Which sessions (:func:`why_not_forked`): saved to a file only (no viewer), not paced to the
 wall clock, every robot keeping telemetry (simulated robots); the others are recorded in
@@ -32,7 +35,8 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-from collections.abc import Iterator
+import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -55,6 +59,9 @@ thread (a drain and a pipe write, about 0.2 ms) is paid every 41 s of session ti
 REPLY_TIMEOUT_S = 120.0
 """How long the session waits for the child to open or close a recording (closing waits up
 to 5 s for rerun's sinks; a child that says nothing for this long is taken for hung)."""
+
+GONE_WAIT_S = 2.0
+"""How long an error about a child that went away waits to say how it ended."""
 
 RECORDER_ENV = "WORKBENCH_RECORDER"
 """Environment variable: ``auto`` (the default), ``inline`` (always in process) or
@@ -108,12 +115,14 @@ class RecordingServer:
     """The child process that makes recordings, and the parent's end of its pipe.
 
     :meth:`shared` gives this process's one (forked at the first call, and again when it died
-    or when this process is itself a fork of the one that made it). Messages are pickled
-    ``(kind, payload)`` pairs: ``open`` (:class:`OpenJob`; answered), ``attach``
+    or when this process is itself a fork of the one that made it). Messages
+    (:mod:`workbench.recording.wire`) are ``(kind, payload)`` pairs: ``open``
+    (:class:`OpenJob`, with the partial file's descriptor), ``attach``
     (:class:`~workbench.recording.mirror.SessionStart`), ``batch``
-    (:class:`~workbench.recording.mirror.Batch`), ``close`` (a last ``Batch``; answered).
-    Answers are ``("ok", None)`` or ``("failed", message)``; a failure while a batch is made
-    is sent at once, and read by the parent before its next message.
+    (:class:`~workbench.recording.mirror.Batch`), ``close`` (a last ``Batch``). The child
+    says one thing per recording (:mod:`workbench.recording.serving`): ``("ok", None)`` to
+    its close, or ``("failed", message)`` as soon as something went wrong, which the parent
+    reads before its next message.
     """
 
     _shared: ClassVar[RecordingServer | None] = None
@@ -133,8 +142,8 @@ class RecordingServer:
 
     @classmethod
     def fork(cls) -> RecordingServer:
-        import rerun  # noqa: F401  (imported before the fork: the child has it at once)
-
+        """A new child. rerun is not imported here for it: the child imports it (about
+        0.5 s) while the session runs, and the session's process never needs it."""
         parent_end, child_end = pair()
         pid = os.fork()
         if pid == 0:  # the child
@@ -162,8 +171,11 @@ class RecordingServer:
         return False
 
     def gone(self) -> RecordingError:
-        """The error of a child that went away."""
-        self.alive()
+        """The error of a child that went away (how it ended, once it has: a process takes
+        a moment to end after its socket closes)."""
+        deadline = time.monotonic() + GONE_WAIT_S
+        while self.alive() and time.monotonic() < deadline:
+            time.sleep(0.005)
         status = self.exit_status
         how = ""
         if status is not None and status >= 0:
@@ -173,12 +185,12 @@ class RecordingServer:
                 how = f" (exit status {os.WEXITSTATUS(status)})"
         return RecordingError(f"the recording process {self.pid} ended{how}")
 
-    def send(self, kind: str, payload: Any) -> None:
-        """Send one message, whole: the ending signals wait until it is written (a message cut
-        in two would garble the pipe)."""
+    def send(self, kind: str, payload: Any, fds: Sequence[int] = ()) -> None:
+        """Send one message, whole (with copies of ``fds``): the ending signals wait until
+        it is written (a message cut in two would garble the socket)."""
         try:
             with _signals_held():
-                self.conn.send((kind, payload))
+                self.conn.send((kind, payload), fds)
         except OSError:
             raise self.gone() from None
 
@@ -232,14 +244,16 @@ def serve(conn: MessageSocket) -> int:
     from workbench.recording.serving import Serving
 
     _detach(conn.fileno())
+    import rerun  # noqa: F401  (now, while the session runs: the first recording needs it)
+
     serving = Serving()
     while True:
         try:
-            kind, payload = conn.receive()
+            (kind, payload), fds = conn.receive_with_fds()
         except (EOFError, OSError):
             serving.abandon()
             return 0
-        answer = serving.handle(kind, payload)
+        answer = serving.handle(kind, payload, fds)
         if answer is not None:
             try:
                 conn.send(answer)
@@ -293,17 +307,26 @@ class ForkedRecorder:
         self._entries: list[Entry] = []
         self._layout: Any = None
         self._closed = False
+        self.whole = False
+        """True once :meth:`close` ended without an error: the file in place."""
 
     @classmethod
     def open(cls, *, save: Path | str, recording_id: str | None = None,
              name: str | None = None, **options: Any) -> ForkedRecorder:
         """A recorder saving to ``save``; :class:`RecordingError` when the file cannot be
-        written there (the child opens it and says why not)."""
-        server = RecordingServer.shared()
-        server.send("open", OpenJob(str(save), recording_id, name))
-        failure = server.answer()
-        if failure is not None:
-            raise RecordingError(failure)
+        written there. The partial file is opened and locked here (so a bad name is refused
+        at once) and its descriptor handed to the child, which writes it; nothing waits for
+        the child (it may still be importing rerun)."""
+        from workbench.recording.files import AtomicRecordingFile
+
+        file = AtomicRecordingFile.open(Path(save))
+        try:
+            server = RecordingServer.shared()
+            server.send("open", OpenJob(str(save), recording_id, name), fds=[file.fileno()])
+        except BaseException:
+            file.discard()
+            raise
+        file.hand_over()
         return cls(server, Path(save), **options)
 
     def attach(self, session: Session) -> None:
@@ -419,6 +442,7 @@ class ForkedRecorder:
                 failure = self.server.answer()
                 if failure is not None:
                     raise RecordingError(failure)
+        self.whole = True
 
     def __enter__(self) -> ForkedRecorder:
         return self

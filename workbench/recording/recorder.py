@@ -92,6 +92,9 @@ class SessionRecorder:
         self._last_flush_wall = time.monotonic()
         self._flush_cost_s = 0.0  # CPU time the last flush took on this thread
         self._closed = False
+        self.whole = False
+        """True once :meth:`close` ended without an error: the file in place, every sink
+        closed."""
         self._layout: Any = None
         self._polled: list[RobotStreams] = []  # robots without telemetry, polled each step
         self._every_step = False  # live, or robots to poll: look at every step
@@ -107,20 +110,23 @@ class SessionRecorder:
     @classmethod
     def open(cls, *, save: Path | str | None = None, spawn: bool = False,
              connect: str | None = None, recording_id: str | None = None,
-             name: str | None = None, **options: Any) -> SessionRecorder:
+             name: str | None = None, file: AtomicRecordingFile | None = None,
+             **options: Any) -> SessionRecorder:
         """A recorder writing to ``save`` (an .rrd file), a viewer it spawns, a viewer
         already running at ``connect`` (a ``rerun+http://host:port/proxy`` URL), or several
         of these. Raises :class:`RecordingError` when a sink cannot be opened.
 
         The file is written as ``NAME.partial.rrd`` and renamed to ``save`` by
-        :meth:`close` (:mod:`workbench.recording.files`)."""
-        if save is None and not spawn and connect is None:
+        :meth:`close` (:mod:`workbench.recording.files`); ``file``: that partial file
+        opened already (by the process that handed it over), instead of ``save``."""
+        if save is None and file is None and not spawn and connect is None:
             raise RecordingError("nothing to record to: give a file to save, spawn or connect")
         from workbench.recording.sinks import check_viewer, spawn_viewer
 
         if connect is not None:
             check_viewer(connect)
-        target = AtomicRecordingFile.open(Path(save)) if save is not None else None
+        target = file if file is not None else (
+            AtomicRecordingFile.open(Path(save)) if save is not None else None)
         try:
             import rerun as rr
 
@@ -386,6 +392,7 @@ class SessionRecorder:
             first = str(failure).strip().splitlines()[0] if str(failure).strip() else \
                 type(failure).__name__
             raise RecordingError(f"the recording could not be sent everywhere: {first}")
+        self.whole = True
 
     def __enter__(self) -> SessionRecorder:
         return self

@@ -2,18 +2,20 @@
 :class:`~workbench.recording.recorder.SessionRecorder` attached to a
 :class:`~workbench.recording.mirror.MirrorSession`, fed message by message.
 
-Per recording the child says exactly two things: its answer to ``open``, and then either its
-answer to ``close`` or, as soon as something went wrong, ``("failed", message)`` (the
-recording is then closed as far as it goes, and later messages for it are ignored).
+Per recording the child says exactly one thing: its answer to ``close`` or, as soon as
+something went wrong (from ``open`` on), ``("failed", message)`` (the recording is then
+closed as far as it goes, under its partial name, and later messages for it are ignored).
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
-from workbench.errors import WorkbenchError
+from workbench.errors import RecordingError, WorkbenchError
 from workbench.recording.mirror import Batch, MirrorSession, SessionStart
 
 Answer = tuple[str, Any]
@@ -22,10 +24,18 @@ Answer = tuple[str, Any]
 class Job:
     """One recording in the making."""
 
-    def __init__(self, save: str, recording_id: str | None, name: str | None) -> None:
+    def __init__(self, save: str, fd: int, recording_id: str | None, name: str | None
+                 ) -> None:
+        from workbench.recording.files import AtomicRecordingFile
         from workbench.recording.recorder import SessionRecorder
 
-        self.recorder = SessionRecorder.open(save=save, recording_id=recording_id, name=name)
+        file = AtomicRecordingFile.adopt(Path(save), fd)
+        try:
+            self.recorder = SessionRecorder.open(file=file, recording_id=recording_id,
+                                                 name=name)
+        except BaseException:
+            file.discard()
+            raise
         self.mirror: MirrorSession | None = None
 
     def attach(self, start: SessionStart) -> None:
@@ -47,23 +57,35 @@ class Serving:
 
     def __init__(self) -> None:
         self.job: Job | None = None
+        self._fds: list[int] = []  # those of the message being handled
 
-    def handle(self, kind: str, payload: Any) -> Answer | None:
-        """Act on one message; the answer to send, if any."""
+    def handle(self, kind: str, payload: Any, fds: list[int]) -> Answer | None:
+        """Act on one message (``fds``: the file descriptors it came with, taken over); the
+        answer to send, if any."""
         handler = HANDLERS.get(kind)
-        if handler is None:
+        if handler is None or (fds and kind != "open"):
+            for fd in fds:
+                os.close(fd)
             return self._fail(f"the recording process got a message it does not know: {kind!r}")
+        self._fds = fds
         try:
             return handler(self, payload)
         except WorkbenchError as exc:
             return self._fail(str(exc))
         except Exception as exc:  # anything else: said, not a dead child
             return self._fail(f"the recording process failed: {type(exc).__name__}: {exc}")
+        finally:
+            for fd in self._fds:  # what the handler did not take
+                os.close(fd)
+            self._fds = []
 
-    def _open(self, job: Any) -> Answer:
+    def _open(self, job: Any) -> None:
+        """A new recording, to the partial file that came with the message (opened and
+        locked by the session)."""
         self.abandon()  # a recording its parent left without closing
-        self.job = Job(job.save, job.recording_id, job.name)
-        return ("ok", None)
+        if len(self._fds) != 1:
+            raise RecordingError(f"{job.save}: the recording's file did not come with it")
+        self.job = Job(job.save, self._fds.pop(), job.recording_id, job.name)
 
     def _attach(self, start: SessionStart) -> None:
         if self.job is not None:
