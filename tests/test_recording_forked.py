@@ -18,15 +18,11 @@ from tests.test_recording_square import ROUND3, room_around_square
 from workbench.errors import RecordingError
 from workbench.programs import load_program
 from workbench.recording.files import partial_path
-from workbench.recording.forked import (
-    BATCH_STEPS,
-    ForkedRecorder,
-    RecordingServer,
-    why_not_forked,
-)
+from workbench.recording.forked import BATCH_STEPS, ForkedRecorder, why_not_forked
 from workbench.recording.mirror import Batch
 from workbench.recording.options import recorder_from_options
 from workbench.recording.recorder import SessionRecorder
+from workbench.recording.server import RecordingServer
 from workbench.runner import make_session
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -101,7 +97,8 @@ def test_a_child_that_dies_mid_session_is_an_error_naming_the_file(tmp_path):
     recorder.close()  # stopped already: nothing more to say
     again = tmp_path / "next.rrd"  # a new child for the next recording
     _record(again, ForkedRecorder, "square.rob", layout=True)
-    assert RecordingServer.shared().pid != recorder.server.pid
+    assert recorder.server not in RecordingServer._children  # let go: it ended
+    assert all(server.pid != recorder.server.pid for server in RecordingServer._children)
     assert again.stat().st_size > 100_000
 
 
@@ -228,3 +225,55 @@ def test_a_run_whose_recording_process_dies_says_so_once_and_never_that_it_saved
                            f"(killed by signal 9) (what was recorded is in {partial})")
     assert "recording saved" not in out
     assert not target.exists()
+
+
+def test_two_sessions_recorded_at_once_each_get_a_child_and_their_own_file(tmp_path):
+    """Two recordings open together in one process (each child makes one at a time): each
+    file holds its own session, as recorded alone."""
+    sessions = [make_session(["1=sim"], profile="ideal", seed=0) for _ in range(2)]
+    recorders = [ForkedRecorder.open(save=tmp_path / f"{i}.rrd") for i in range(2)]
+    assert recorders[0].server is not recorders[1].server
+    for session, recorder in zip(sessions, recorders, strict=True):
+        recorder.attach(session)
+    for session in sessions:
+        session.execute(load_program(ROOT / "examples" / "square.rob"))
+    for recorder in reversed(recorders):
+        recorder.close()
+    alone = tmp_path / "alone.rrd"
+    session = make_session(["1=sim"], profile="ideal", seed=0)
+    recorder = ForkedRecorder.open(save=alone)
+    recorder.attach(session)
+    session.execute(load_program(ROOT / "examples" / "square.rob"))
+    recorder.close()
+    assert content_digest(tmp_path / "0.rrd") == content_digest(alone)
+    assert content_digest(tmp_path / "1.rrd") == content_digest(alone)
+
+
+def test_a_process_forked_from_the_session_holds_no_end_of_its_children(tmp_path):
+    """A process pool's worker (a fork) closes its copies of the recording children's
+    sockets: else a child would not see its session's process die while the worker
+    lives."""
+    recorder = ForkedRecorder.open(save=tmp_path / "x.rrd")
+    fd = recorder.server.conn.fileno()
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the forked process reports through the pipe
+        try:
+            os.write(write, b"closed" if not RecordingServer._children and
+                     _fd_closed(fd) else b"open")
+        finally:
+            os._exit(0)
+    os.close(write)
+    said = os.read(read, 16)
+    os.close(read)
+    os.waitpid(pid, 0)
+    recorder.close()
+    assert said == b"closed"
+
+
+def _fd_closed(fd: int) -> bool:
+    try:
+        os.fstat(fd)
+    except OSError:
+        return True
+    return False

@@ -6,23 +6,19 @@ that holds the GIL, so a thread of its own does not help) besides rerun's thread
 session ran about 1.3x as long saved as alone. :class:`ForkedRecorder` has a child process
 make the recording instead: the session's thread, every :data:`BATCH_STEPS` steps, takes its
 robots' new telemetry rows out as bytes (:meth:`robot.telemetry.Telemetry.drain`) and sends
-them with the new log lines down a pipe (:mod:`workbench.recording.mirror`'s messages); the
+them with the new log lines down a socket (:mod:`workbench.recording.mirror`'s messages); the
 child feeds them to an ordinary :class:`~workbench.recording.recorder.SessionRecorder`
 attached to a mirror of the session, on the other core. Closing sends the rest and waits until
 the child has closed the file and put it in place.
 
-The child is forked once per process, at the first recording made this way
-(:class:`RecordingServer`), and makes one recording after another. It imports rerun itself,
-while the session runs: the session's process never imports it (``workbench run --save``
-starts as fast as without). The session opens and locks the partial file (a bad name is
-refused at once) and hands its descriptor over with the ``open`` message. Forked once, not
-at each recording: a fork makes the memory both processes hold copy-on-write, and a process
-that already freed and reuses much memory (a benchmark, a test run) would pay a page copy for
-each page it writes again (0.06-0.07x of a session's time, measured). It ignores Ctrl-C (the
-session closes the recording). If the session's process dies, the child closes the recording
-with every row it was sent and leaves it under its partial name (``NAME.partial.rrd``, whole,
-with its footer: the file asked for stays as it was, as :mod:`workbench.recording.files`
-promises of a run that died).
+The child (:mod:`workbench.recording.server`) is forked once and makes one recording after
+another; it imports rerun itself while the session runs, so the session's process never
+imports it (``workbench run --save`` starts as fast as without). The session opens and locks
+the partial file (a bad name is refused at once) and hands its descriptor over with the
+``open`` message. If the session's process dies, the child closes the recording with every
+row it was sent and leaves it under its partial name (``NAME.partial.rrd``, whole, with its
+footer: the file asked for stays as it was, as :mod:`workbench.recording.files` promises of a
+run that died).
 
 Which sessions (:func:`why_not_forked`): saved to a file only (no viewer), not paced to the
 wall clock, every robot keeping telemetry (simulated robots); the others are recorded in
@@ -34,18 +30,15 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
-import time
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any
 
 from robot.telemetry import BLOCK_ROWS
 from workbench.errors import RecordingError
 from workbench.recording.geometry import draws_path
 from workbench.recording.mirror import NO_LAYOUT_CHANGE, Batch, Entry, RobotStart, SessionStart
-from workbench.recording.wire import MessageSocket, pair
+from workbench.recording.server import OpenJob, RecordingServer
 
 if TYPE_CHECKING:
     from protocol.handle import RobotHandle
@@ -56,29 +49,11 @@ BATCH_STEPS = BLOCK_ROWS
 this many rows a robot (about 2 ms for one robot), and a batch's fixed cost on the session's
 thread (a drain and a pipe write, about 0.2 ms) is paid every 41 s of session time."""
 
-REPLY_TIMEOUT_S = 120.0
-"""How long the session waits for the child to open or close a recording (closing waits up
-to 5 s for rerun's sinks; a child that says nothing for this long is taken for hung)."""
-
-GONE_WAIT_S = 2.0
-"""How long an error about a child that went away waits to say how it ended."""
-
 RECORDER_ENV = "WORKBENCH_RECORDER"
 """Environment variable: ``auto`` (the default), ``inline`` (always in process) or
 ``forked`` (always in a child; an error where a session cannot be)."""
 CHOICES = ("auto", "inline", "forked")
 
-_SIGNALS = {getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
-            if hasattr(signal, name)}
-
-
-@dataclass(frozen=True)
-class OpenJob:
-    """Open a recording to ``save`` (a path), with rerun's ``recording_id`` and ``name``."""
-
-    save: str
-    recording_id: str | None = None
-    name: str | None = None
 
 
 # ---------------------------------------------------------------------- choosing
@@ -106,186 +81,6 @@ def why_not_forked(session: Session, *, viewer: bool) -> str | None:
     if not hasattr(os, "fork"):
         return "this platform cannot fork a process"
     return None
-
-
-# ---------------------------------------------------------------------- the child
-
-
-class RecordingServer:
-    """The child process that makes recordings, and the parent's end of its pipe.
-
-    :meth:`shared` gives this process's one (forked at the first call, and again when it died
-    or when this process is itself a fork of the one that made it). Messages
-    (:mod:`workbench.recording.wire`) are ``(kind, payload)`` pairs: ``open``
-    (:class:`OpenJob`, with the partial file's descriptor), ``attach``
-    (:class:`~workbench.recording.mirror.SessionStart`), ``batch``
-    (:class:`~workbench.recording.mirror.Batch`), ``close`` (a last ``Batch``). The child
-    says one thing per recording (:mod:`workbench.recording.serving`): ``("ok", None)`` to
-    its close, or ``("failed", message)`` as soon as something went wrong, which the parent
-    reads before its next message.
-    """
-
-    _shared: ClassVar[RecordingServer | None] = None
-
-    def __init__(self, pid: int, conn: MessageSocket) -> None:
-        self.pid = pid
-        self.conn = conn
-        self.owner = os.getpid()
-        self.exit_status: int | None = None
-
-    @classmethod
-    def shared(cls) -> RecordingServer:
-        server = cls._shared
-        if server is None or server.owner != os.getpid() or not server.alive():
-            server = cls._shared = cls.fork()
-        return server
-
-    @classmethod
-    def fork(cls) -> RecordingServer:
-        """A new child. rerun is not imported here for it: the child imports it (about
-        0.5 s) while the session runs, and the session's process never needs it."""
-        parent_end, child_end = pair()
-        pid = os.fork()
-        if pid == 0:  # the child
-            code = 1
-            try:
-                parent_end.close()
-                code = serve(child_end)
-            finally:
-                os._exit(code)
-        child_end.close()
-        return cls(pid, parent_end)
-
-    def alive(self) -> bool:
-        """The child has not ended (reaped here when it has)."""
-        if self.exit_status is not None:
-            return False
-        try:
-            pid, status = os.waitpid(self.pid, os.WNOHANG)
-        except ChildProcessError:
-            self.exit_status = -1
-            return False
-        if pid == 0:
-            return True
-        self.exit_status = status
-        return False
-
-    def gone(self) -> RecordingError:
-        """The error of a child that went away (how it ended, once it has: a process takes
-        a moment to end after its socket closes)."""
-        deadline = time.monotonic() + GONE_WAIT_S
-        while self.alive() and time.monotonic() < deadline:
-            time.sleep(0.005)
-        status = self.exit_status
-        how = ""
-        if status is not None and status >= 0:
-            if os.WIFSIGNALED(status):
-                how = f" (killed by signal {os.WTERMSIG(status)})"
-            elif os.WIFEXITED(status):
-                how = f" (exit status {os.WEXITSTATUS(status)})"
-        return RecordingError(f"the recording process {self.pid} ended{how}")
-
-    def send(self, kind: str, payload: Any, fds: Sequence[int] = ()) -> None:
-        """Send one message, whole (with copies of ``fds``): the ending signals wait until
-        it is written (a message cut in two would garble the socket)."""
-        try:
-            with _signals_held():
-                self.conn.send((kind, payload), fds)
-        except OSError:
-            raise self.gone() from None
-
-    def failure(self) -> str | None:
-        """A failure the child reported while making batches, if any (does not wait).
-        Raises :meth:`gone` when the child ended (asked of the process, not only of the
-        socket: the end of a killed process's socket is seen some time after it ended)."""
-        try:
-            if not self.conn.ready():
-                if not self.alive():
-                    raise self.gone()
-                return None
-            kind, message = self.conn.receive()
-        except (EOFError, OSError):
-            raise self.gone() from None
-        return message if kind == "failed" else None
-
-    def answer(self, timeout_s: float = REPLY_TIMEOUT_S) -> str | None:
-        """Wait for the child's answer: None when it did what was asked, else its failure."""
-        try:
-            if not self.conn.wait(timeout_s):
-                self.kill()
-                raise RecordingError(f"the recording process {self.pid} did not answer in "
-                                     f"{timeout_s:g} s (stopped)")
-            kind, message = self.conn.receive()
-        except (EOFError, OSError):
-            raise self.gone() from None
-        return None if kind == "ok" else str(message)
-
-    def kill(self) -> None:
-        with contextlib.suppress(OSError):
-            os.kill(self.pid, signal.SIGKILL)
-        with contextlib.suppress(ChildProcessError):
-            os.waitpid(self.pid, 0)
-        self.exit_status = -1
-
-
-@contextlib.contextmanager
-def _signals_held() -> Iterator[None]:
-    """Within the block, the ending signals are held back by the OS (delivered after)."""
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, _SIGNALS)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-def serve(conn: MessageSocket) -> int:
-    """The child's loop: one recording after another, until the parent's end closes (then a
-    recording under way is closed with what it was sent). Returns the exit status."""
-    from workbench.recording.serving import Serving
-
-    _detach(conn.fileno())
-    import rerun  # noqa: F401  (now, while the session runs: the first recording needs it)
-
-    serving = Serving()
-    while True:
-        try:
-            (kind, payload), fds = conn.receive_with_fds()
-        except (EOFError, OSError):
-            serving.abandon()
-            return 0
-        answer = serving.handle(kind, payload, fds)
-        if answer is not None:
-            try:
-                conn.send(answer)
-            except OSError:
-                serving.abandon()
-                return 0
-
-
-def _detach(keep_fd: int) -> None:
-    """The forked child's own state: Ctrl-C is the parent's to handle (the parent closes the
-    recording), SIGTERM ends it; no file of the parent held open (its serial ports, its
-    recordings, a test runner's pipes), stdin, stdout and stderr to /dev/null (what goes
-    wrong is said through the socket)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for name in ("SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_SETMASK, set())
-    os.closerange(3, keep_fd)
-    os.closerange(keep_fd + 1, _max_fd())
-    null = os.open(os.devnull, os.O_RDWR)
-    for fd in (0, 1, 2):  # the parent's terminal, or a test runner's capture, is not ours
-        os.dup2(null, fd)
-    if null > 2:
-        os.close(null)
-
-
-def _max_fd() -> int:
-    try:
-        return int(os.sysconf("SC_OPEN_MAX"))
-    except (ValueError, OSError):  # pragma: no cover - every POSIX system has it
-        return 4096
 
 
 # ---------------------------------------------------------------------- the session's side
@@ -321,12 +116,13 @@ class ForkedRecorder:
 
         file = AtomicRecordingFile.open(Path(save))
         try:
-            server = RecordingServer.shared()
+            server = RecordingServer.idle()
             server.send("open", OpenJob(str(save), recording_id, name), fds=[file.fileno()])
         except BaseException:
             file.discard()
             raise
         file.hand_over()
+        server.busy = True  # until this recording ends
         return cls(server, Path(save), **options)
 
     def attach(self, session: Session) -> None:
@@ -410,6 +206,7 @@ class ForkedRecorder:
             yield
         except RecordingError as exc:
             self._stop()
+            self.server.busy = False  # the child has dropped this recording
             from workbench.recording.files import partial_path
 
             raise RecordingError(f"{self.target}: {exc} (what was recorded is in "
@@ -442,6 +239,7 @@ class ForkedRecorder:
                 failure = self.server.answer()
                 if failure is not None:
                     raise RecordingError(failure)
+        self.server.busy = False
         self.whole = True
 
     def __enter__(self) -> ForkedRecorder:

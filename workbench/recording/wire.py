@@ -63,13 +63,15 @@ class MessageSocket:
 
     def ready(self) -> bool:
         """True when a message (or the end) can be read now."""
-        readable, _, _ = select.select([self.sock], [], [], 0)
-        return bool(readable)
+        return self.wait(0.0)
 
     def wait(self, timeout_s: float) -> bool:
-        """Wait up to ``timeout_s`` for a message (or the end); True when one came."""
-        readable, _, _ = select.select([self.sock], [], [], timeout_s)
-        return bool(readable)
+        """Wait up to ``timeout_s`` for a message (or the end); True when one came. (``poll``,
+        not ``select``: a process with many files open may give the socket a descriptor
+        above select's 1,024.)"""
+        poller = select.poll()
+        poller.register(self.sock, select.POLLIN | select.POLLHUP | select.POLLERR)
+        return bool(poller.poll(max(timeout_s, 0.0) * 1000.0))
 
     def receive(self) -> Any:
         """The next message (file descriptors sent with it are closed: see
