@@ -51,6 +51,7 @@ Every part prints the load average, since the machine is shared.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import pty
 import resource
@@ -374,13 +375,34 @@ LONG_PROGRAM = ROOT / "benchmarks" / "long_square.rob"
 
 
 def _timed_child(argv: list[str], cwd: str) -> tuple[float, float]:
-    """Wall and CPU seconds (user + system) of one child process."""
+    """Wall seconds of one child process (until it exits: its recording is in place then),
+    and the CPU seconds (user + system) of it and of the processes it left behind (a
+    recording child, which ends once the run has: this process is made their subreaper, so
+    they are reaped here and counted)."""
+    _become_subreaper()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(argv, env=ENV, cwd=cwd, capture_output=True, check=True)
     wall = time.perf_counter() - t0
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:  # the orphans it left, once they end
+        try:
+            reaped, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:
+            break  # none left
+        if not reaped:
+            time.sleep(0.01)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _become_subreaper() -> None:
+    """Orphaned descendants become this process's children (Linux ``PR_SET_CHILD_SUBREAPER``;
+    elsewhere a no-op: their CPU then goes uncounted)."""
+    import ctypes
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(36, 1, 0, 0, 0)  # PR_SET_CHILD_SUBREAPER
 
 
 def run_cli(repeats: int, exe: str) -> None:
@@ -402,7 +424,7 @@ def run_cli(repeats: int, exe: str) -> None:
           f"({size / 1e6:.1f} MB)")
     print(f"  with / without: wall {wall['saved'] / wall['plain']:.2f}x, "
           f"cpu {cpu['saved'] / cpu['plain']:.2f}x (both include the start-up: imports, "
-          "rerun's for --save)")
+          "rerun's for --save, in the recording child where there is one; its CPU counted)")
 
 
 # ---------------------------------------------------------------------- idle

@@ -76,6 +76,10 @@ def run(
     check.seed(seed)
     check.seconds(max_s, "--max-s")
     check.count(limit, "--limit")
+    if save is not None and not (dry_run or realtime or spawn or connect or connect_url):
+        from workbench.recording.forked import fork_ahead
+
+        fork_ahead()  # the recording child imports rerun while this command starts
     try:
         if dry_run:
             from interpreter import dry_run as wire_lines

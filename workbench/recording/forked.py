@@ -83,6 +83,16 @@ def why_not_forked(session: Session, *, viewer: bool) -> str | None:
     return None
 
 
+def fork_ahead() -> None:
+    """Fork a recording child now, unless ``WORKBENCH_RECORDER=inline`` or one is idle
+    already: a command that will likely record its session in one (``run --save`` of
+    simulated robots) calls this as it starts, so that the child imports rerun while the
+    command imports and builds the rest (about 0.2 s sooner than at :meth:`ForkedRecorder.
+    open`; a child that ends up unused just ends with the command)."""
+    if recorder_choice() != "inline" and hasattr(os, "fork"):
+        RecordingServer.idle()
+
+
 # ---------------------------------------------------------------------- the session's side
 
 
@@ -118,6 +128,9 @@ class ForkedRecorder:
         try:
             server = RecordingServer.idle()
             server.send("open", OpenJob(str(save), recording_id, name), fds=[file.fileno()])
+        except RecordingError as exc:
+            file.discard()
+            raise RecordingError(f"{save}: {exc}") from None
         except BaseException:
             file.discard()
             raise
@@ -138,7 +151,9 @@ class ForkedRecorder:
         robots = tuple(self._start(rid, handle) for rid, handle in
                        sorted(session.handles.items()))
         log = tuple(self._entry(entry) for entry in session.log)
-        self.server.send("attach", SessionStart(session.now_s, session.layout, robots, log))
+        with self._talking():
+            self.server.send("attach", SessionStart(session.now_s, session.layout, robots,
+                                                    log))
         session.listeners.append(self._on_entry)
         session.call_after(self.batch_steps, self._on_due)
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import sys
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
@@ -92,7 +93,6 @@ class RecordingServer:
         """A new child. rerun is not imported here for it: the child imports it (about
         0.5 s) while the session runs, and the session's process never needs it."""
         parent_end, child_end = pair()
-        parent_end.sock.settimeout(ANSWER_TIMEOUT_S)
         pid = os.fork()
         if pid == 0:  # the child
             code = 1
@@ -144,15 +144,24 @@ class RecordingServer:
         return RecordingError(f"the recording process {self.pid} ended{how}")
 
     def send(self, kind: str, payload: Any, fds: Sequence[int] = ()) -> None:
-        """Send one message, whole (with copies of ``fds``): the ending signals wait until
-        it is written (a message cut in two would garble the socket)."""
+        """Post one message (with copies of ``fds``): queued, and written as far as the
+        child takes it now (:meth:`MessageSocket.post`). The ending signals wait meanwhile
+        (the queue must know what was written)."""
         try:
             with _signals_held():
-                self.conn.send((kind, payload), fds)
+                self.conn.post((kind, payload), fds)
+        except OSError:
+            raise self.gone() from None
+
+    def flush(self, timeout_s: float = ANSWER_TIMEOUT_S) -> None:
+        """Wait until the child has taken every message posted."""
+        try:
+            with _signals_held():
+                self.conn.flush(timeout_s)
         except TimeoutError:
             self.kill()
             raise RecordingError(f"the recording process {self.pid} took nothing for "
-                                 f"{ANSWER_TIMEOUT_S:g} s (stopped)") from None
+                                 f"{timeout_s:g} s (stopped)") from None
         except OSError:
             raise self.gone() from None
 
@@ -171,7 +180,9 @@ class RecordingServer:
         return message if kind == "failed" else None
 
     def answer(self, timeout_s: float = ANSWER_TIMEOUT_S) -> str | None:
-        """Wait for the child's answer: None when it did what was asked, else its failure."""
+        """Wait for the child to take what was posted and answer: None when it did what was
+        asked, else its failure."""
+        self.flush(timeout_s)
         try:
             if not self.conn.wait(timeout_s):
                 self.kill()
@@ -210,6 +221,7 @@ def serve(conn: MessageSocket) -> int:
     from workbench.recording.serving import Serving
 
     _detach(conn.fileno())
+    _without_pandas()
     import rerun  # noqa: F401  (now, while the session runs: the first recording needs it)
 
     serving = Serving()
@@ -226,6 +238,27 @@ def serve(conn: MessageSocket) -> int:
             except OSError:
                 serving.abandon()
                 return 0
+
+
+class _NoPandas:
+    """A finder that says pandas is not installed (:func:`_without_pandas`)."""
+
+    @staticmethod
+    def find_spec(name: str, path: object = None, target: object = None) -> None:
+        if name == "pandas" or name.startswith("pandas."):
+            raise ModuleNotFoundError(f"No module named {name!r} (kept out of the recording "
+                                      "process)", name=name)
+
+
+def _without_pandas() -> None:
+    """Keep pandas out of the child, unless the session's process had it already: pyarrow
+    imports it the first time it converts a numpy array (to ask whether it is a
+    categorical), 0.2 s of the child's start that the first recording waits for; told pandas
+    is not installed, pyarrow converts without asking. Nothing a recording does needs pandas
+    (tests/test_recording_forked.py compares a recording made so with one made in
+    process)."""
+    if "pandas" not in sys.modules:
+        sys.meta_path.insert(0, _NoPandas)
 
 
 def _detach(keep_fd: int) -> None:
