@@ -14,6 +14,7 @@ import pytest
 
 from tests.console_helpers import workbench_exe
 from tests.recording_content import content_digest
+from tests.saving_runs import saving_patrol
 from tests.test_recording_square import ROUND3, room_around_square
 from workbench.errors import RecordingError
 from workbench.programs import load_program
@@ -163,31 +164,34 @@ def test_a_run_killed_leaves_its_recording_whole_under_the_partial_name(tmp_path
     """SIGKILL to `workbench run --save` (its recording process lives on): the file asked
     for is not written, and the partial file holds every batch sent, with its footer (rerun
     verifies it: no salvage needed)."""
+    import rerun.chunk as rc
+
     target = tmp_path / "patrol.rrd"
     partial = partial_path(target)
-    proc = subprocess.Popen(
-        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
-         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 120
-        while not (partial.exists() and partial.stat().st_size > 2_000_000):
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.monotonic() < deadline, "the recording did not grow"
-            time.sleep(0.05)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
+    proc = saving_patrol(target, grown_bytes=2_000_000)
+    (child,) = _children(proc.pid)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
     deadline = time.monotonic() + 60
-    while True:  # the child closes the file once it sees the run gone
-        done = subprocess.run(["rerun", "rrd", "verify", str(partial)], capture_output=True,
-                              text=True, timeout=60, env=ENV)
-        if done.returncode == 0 or time.monotonic() > deadline:
-            break
-        time.sleep(0.1)
+    while _running(child):  # it closes the file once it sees the run gone, then ends
+        assert time.monotonic() < deadline, "the recording process did not end"
+        time.sleep(0.02)
+    done = subprocess.run(["rerun", "rrd", "verify", str(partial)], capture_output=True,
+                          text=True, timeout=60, env=ENV)
     assert done.returncode == 0, done.stderr
+    store = rc.RrdReader(str(partial)).store()  # the indexed reader: it needs the footer
+    assert "/world/robots/1/true" in store.schema().entity_paths()
     assert not target.exists()
+
+
+def _running(pid: int) -> bool:
+    """``pid`` is a process that has not ended (not a zombie)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state not in ("Z", "X")
 
 
 def _children(pid: int) -> list[int]:
@@ -202,17 +206,9 @@ def test_a_run_whose_recording_process_dies_says_so_once_and_never_that_it_saved
     naming the file, the process and where the data is; no "recording saved" line, no
     traceback."""
     target = tmp_path / "patrol.rrd"
-    proc = subprocess.Popen(
-        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
-         "--max-s", "100000"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE, text=True)
+    partial = partial_path(target)
+    proc = saving_patrol(target, grown_bytes=1_000_000, pipe=True)
     try:
-        deadline = time.monotonic() + 120
-        partial = partial_path(target)
-        while not (partial.exists() and partial.stat().st_size > 1_000_000):
-            assert proc.poll() is None, "the run ended before its recorder could be killed"
-            assert time.monotonic() < deadline, "the recording did not grow"
-            time.sleep(0.02)
         (child,) = _children(proc.pid)
         os.kill(child, signal.SIGKILL)
         out, err = proc.communicate(timeout=120)

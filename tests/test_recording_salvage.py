@@ -8,13 +8,12 @@ import os
 import signal
 import struct
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.console_helpers import workbench_exe
+from tests.saving_runs import saving_patrol
 from workbench.recording.files import partial_path
 from workbench.recording.salvage import (
     MESSAGE_HEADER_BYTES,
@@ -53,19 +52,9 @@ def killed_recording(tmp_path_factory) -> Path:
     with its recording process (a power cut) leaves."""
     target = tmp_path_factory.mktemp("killed") / "patrol.rrd"
     path = partial_path(target)  # where a run writes until its recording is whole
-    proc = subprocess.Popen(
-        [workbench_exe(), "run", "examples/patrol.rob", "--save", str(target),
-         "--max-s", "100000"], cwd=ROOT, env={**ENV, "WORKBENCH_RECORDER": "inline"},
-        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    try:
-        deadline = time.monotonic() + 120
-        while not (path.exists() and path.stat().st_size > 10_000_000):
-            assert proc.poll() is None, "the run ended before it could be killed"
-            assert time.monotonic() < deadline, "the recording did not grow"
-            time.sleep(0.05)
-        proc.send_signal(signal.SIGKILL)
-    finally:
-        proc.wait(timeout=30)
+    proc = saving_patrol(target, grown_bytes=10_000_000, env={"WORKBENCH_RECORDER": "inline"})
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
     assert proc.returncode == -signal.SIGKILL
     assert not target.exists()  # never renamed into place: absent, not broken
     return path

@@ -176,6 +176,15 @@ class AtomicRecordingFile:
     def commit(self) -> None:
         """Flush the partial file to disk and rename it over the target; the lock goes
         with it. :class:`RecordingError` (the partial file kept) when the rename fails."""
+        self._finish(rename=True)
+
+    def leave(self) -> None:
+        """Flush the partial file to disk and let go of it without renaming it (the run it
+        recorded died: its data stays in the partial file, whole, and the target as it
+        was)."""
+        self._finish(rename=False)
+
+    def _finish(self, *, rename: bool) -> None:
         if self._fd is None:
             return
         self._stop_syncing()
@@ -183,6 +192,8 @@ class AtomicRecordingFile:
         try:
             with contextlib.suppress(OSError):
                 os.fsync(fd)
+            if not rename:
+                return
             try:
                 os.replace(self.partial, self.target)
             except OSError as exc:
@@ -190,20 +201,6 @@ class AtomicRecordingFile:
                     f"{self.target}: could not put the recording in place "
                     f"({exc.strerror or exc}); it is in {self.partial}") from None
             _sync_directory(self.target.parent)
-        finally:
-            os.close(fd)
-
-    def leave(self) -> None:
-        """Flush the partial file to disk and let go of it without renaming it (the run it
-        recorded died: its data stays in the partial file, whole, and the target as it
-        was)."""
-        if self._fd is None:
-            return
-        self._stop_syncing()
-        fd, self._fd = self._fd, None
-        try:
-            with contextlib.suppress(OSError):
-                os.fsync(fd)
         finally:
             os.close(fd)
 
