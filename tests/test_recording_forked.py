@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -288,3 +289,39 @@ def test_a_run_recorded_by_a_child_without_pandas_holds_what_one_in_process_hold
             text=True, timeout=120)
         assert done.returncode == 0, done.stderr
     assert content_digest(files["auto"]) == content_digest(files["inline"])
+
+
+def test_a_robot_without_telemetry_that_joins_stops_the_recording_with_one_message(tmp_path):
+    """A session recorded in a child can follow only robots that keep telemetry; one that
+    joins without (never so in `workbench run`) ends the recording at the next batch, the
+    file named and what was recorded kept."""
+    path = tmp_path / "joined.rrd"
+    session = make_session(["1=sim"], profile="ideal", seed=0)
+    recorder = ForkedRecorder.open(save=path, batch_steps=10)
+    recorder.attach(session)
+    session.handles[2] = make_session(["1=sim"], profile="ideal", seed=0,
+                                      record=False).handles[1]
+    with pytest.raises(RecordingError) as caught:
+        for _ in range(20):
+            session.step()
+    assert str(caught.value) == (f"{path}: robot 2 joined without telemetry, which a "
+                                 "recording in a child process cannot follow (what was "
+                                 f"recorded is in {partial_path(path)})")
+    recorder.close()
+    assert not recorder.whole
+    import rerun.chunk as rc
+
+    deadline = time.monotonic() + 30  # the child closes it at once, footer and all
+    while True:
+        try:
+            with warnings.catch_warnings():  # rerun warns of a file without its footer
+                warnings.simplefilter("ignore")
+                store = rc.RrdReader(str(partial_path(path))).store()
+            break
+        except RuntimeError:  # no footer yet
+            assert time.monotonic() < deadline, "the child kept the recording open"
+            time.sleep(0.05)
+    assert "/world/grid" in store.schema().entity_paths()  # what came before the batch
+    again = tmp_path / "next.rrd"  # the same child, free again
+    _record(again, ForkedRecorder, "square.rob", layout=True)
+    assert again.stat().st_size > 100_000

@@ -148,19 +148,19 @@ class ForkedRecorder:
                                  f"process: {reason}")
         self.session = session
         self._layout = session.layout
-        robots = tuple(self._start(rid, handle) for rid, handle in
-                       sorted(session.handles.items()))
-        log = tuple(self._entry(entry) for entry in session.log)
         with self._talking():
+            robots = tuple(self._start(rid, handle) for rid, handle in
+                           sorted(session.handles.items()))
+            log = tuple(self._entry(entry) for entry in session.log)
             self.server.send("attach", SessionStart(session.now_s, session.layout, robots,
                                                     log))
         session.listeners.append(self._on_entry)
         session.call_after(self.batch_steps, self._on_due)
 
     def _start(self, robot_id: int, handle: RobotHandle) -> RobotStart:
-        if handle.telemetry() is None:
-            raise RecordingError(f"{self.target}: robot {robot_id} joined without telemetry; "
-                                 f"a session with such a robot is recorded in process")
+        if handle.telemetry() is None:  # a session with one is recorded in process
+            raise RecordingError(f"robot {robot_id} joined without telemetry, which a "
+                                 "recording in a child process cannot follow")
         self._robots.add(robot_id)
         return RobotStart(robot_id, handle.body(), handle.latest())
 
@@ -221,7 +221,10 @@ class ForkedRecorder:
             yield
         except RecordingError as exc:
             self._stop()
-            self.server.busy = False  # the child has dropped this recording
+            if self.server.alive():  # drop the recording there too, if it has not already
+                with contextlib.suppress(RecordingError):
+                    self.server.send("abandon", None)
+            self.server.busy = False
             from workbench.recording.files import partial_path
 
             raise RecordingError(f"{self.target}: {exc} (what was recorded is in "

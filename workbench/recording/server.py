@@ -58,7 +58,8 @@ class RecordingServer:
     Messages (:mod:`workbench.recording.wire`) are ``(kind, payload)`` pairs: ``open``
     (:class:`OpenJob`, with the partial file's descriptor), ``attach``
     (:class:`~workbench.recording.mirror.SessionStart`), ``batch``
-    (:class:`~workbench.recording.mirror.Batch`), ``close`` (a last ``Batch``). The child
+    (:class:`~workbench.recording.mirror.Batch`), ``close`` (a last ``Batch``), ``abandon``
+    (the session gave the recording up: kept as far as it goes, unanswered). The child
     says one thing per recording (:mod:`workbench.recording.serving`): ``("ok", None)`` to
     its close, or ``("failed", message)`` as soon as something went wrong, which the session
     reads before its next message.

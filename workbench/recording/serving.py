@@ -102,6 +102,10 @@ class Serving:
         job.close(batch)
         return ("ok", None)
 
+    def _abandon(self, _: None) -> None:
+        """The session gave this recording up: closed as far as it goes, not answered."""
+        self.abandon()
+
     def _fail(self, message: str) -> Answer:
         self.abandon()
         return ("failed", message)
@@ -119,5 +123,5 @@ class Serving:
 
 HANDLERS: dict[str, Callable[[Serving, Any], Answer | None]] = {
     "open": Serving._open, "attach": Serving._attach, "batch": Serving._batch,
-    "close": Serving._close}
+    "close": Serving._close, "abandon": Serving._abandon}
 """What each kind of message does (:class:`~workbench.recording.forked.RecordingServer`)."""
