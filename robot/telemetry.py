@@ -393,7 +393,16 @@ class Telemetry:
         self._sonar.extend(drain.sonar)
         size = ROW.size
         packed = drain.packed
-        self._staged.extend(packed[i:i + size] for i in range(0, len(packed), size))
+        fill = min(len(packed), (-len(self._staged)) % BLOCK_ROWS * size)  # the staged block
+        self._staged.extend(packed[i:i + size] for i in range(0, fill, size))
+        self._seal()
+        block = BLOCK_ROWS * size
+        whole = fill + (len(packed) - fill) // block * block
+        for start in range(fill, whole, block):  # whole blocks at once, not row by row
+            self._sealed.append(np.frombuffer(packed, dtype=np.float64,
+                                              count=BLOCK_ROWS * len(PER_TICK),
+                                              offset=start).reshape(-1, len(PER_TICK)))
+        self._staged.extend(packed[i:i + size] for i in range(whole, len(packed), size))
         self._frames.extend(drain.frames)
         for contact in drain.contacts:
             self.contacts.append(contact)

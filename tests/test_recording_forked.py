@@ -318,7 +318,7 @@ def test_a_robot_without_telemetry_that_joins_stops_the_recording_with_one_messa
                 warnings.simplefilter("ignore")
                 store = rc.RrdReader(str(partial_path(path))).store()
             break
-        except RuntimeError:  # no footer yet
+        except (RuntimeError, ValueError):  # no footer yet, or nothing written yet
             assert time.monotonic() < deadline, "the child kept the recording open"
             time.sleep(0.05)
     assert "/world/grid" in store.schema().entity_paths()  # what came before the batch

@@ -11,7 +11,15 @@ import numpy as np
 import pytest
 
 from robot.contact import Contact
-from robot.telemetry import BLOCK_ROWS, COLUMNS, ROW, STORED_WIDTH, Telemetry, TelemetryDrain
+from robot.telemetry import (
+    BLOCK_ROWS,
+    COLUMNS,
+    ROW,
+    STORED_INDEX,
+    STORED_WIDTH,
+    Telemetry,
+    TelemetryDrain,
+)
 from tests.test_robot_telemetry import _random_session
 from workbench.recording.wire import pair
 
@@ -56,6 +64,38 @@ def test_a_telemetry_fed_by_drains_at_random_ticks_reads_back_the_undrained_one(
     for log in ("_state", "_sonar"):  # each change noted once, as in the one not drained
         assert getattr(mirror, log).rows == getattr(whole.telemetry, log).rows, log
         assert getattr(mirror, log).values == getattr(whole.telemetry, log).values, log
+
+
+def _filled(n: int, drain_after: tuple[int, ...] = (), into: Telemetry | None = None
+            ) -> Telemetry:
+    """A telemetry of ``n`` rows of distinct numbers (frames numbered among three; some rows
+    without a target), drained into ``into`` after each row count of ``drain_after``."""
+    t = Telemetry()
+    frames = [(0.0, 0.0, 0.0), (1000.0, -20.0, 1.5), (-3.0, 7.0, -2.9)]
+    numbers = [t.frame_number(f) for f in frames]
+    rows = np.arange(n * STORED_WIDTH, dtype=np.float64).reshape(-1, STORED_WIDTH)
+    rows[:, STORED_INDEX["frame"]] = np.array(numbers)[np.arange(n) % 3]
+    rows[:, STORED_INDEX["aim_frame"]] = np.array([-1, *numbers])[np.arange(n) % 4]
+    for i, row in enumerate(rows):
+        t.append(tuple(row))
+        if into is not None and i + 1 in drain_after:
+            into.absorb(t.drain())
+    return t
+
+
+@pytest.mark.parametrize("first", [50, BLOCK_ROWS, BLOCK_ROWS + 7])
+def test_a_drain_of_blocks_after_a_few_rows_is_sealed_whole_and_reads_back_the_same(first):
+    """Some rows drained, then more than two blocks at once: the mirror completes its
+    staged block from the drain and seals the whole blocks after it as they came (not row
+    by row); every column equals the telemetry's never drained."""
+    n = first + 2 * BLOCK_ROWS + 123
+    mirror = Telemetry()
+    drained = _filled(n, drain_after=(first,), into=mirror)
+    mirror.absorb(drained.drain())
+    assert len(mirror._sealed) == n // BLOCK_ROWS and len(mirror._staged) == n % BLOCK_ROWS
+    got, want = mirror.columns(), _filled(n).columns()
+    for name in COLUMNS:
+        assert np.array_equal(got[name], want[name], equal_nan=True), name
 
 
 def test_a_telemetry_drained_first_after_rows_were_let_go_reads_on_from_there():

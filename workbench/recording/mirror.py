@@ -123,10 +123,11 @@ class MirrorSession:
     def cancel_calls(self, hook: Callable[[MirrorSession], None]) -> None:
         self._due = [due for due in self._due if due != hook]
 
-    def apply(self, batch: Batch) -> None:
+    def apply(self, batch: Batch, *, step: bool = True) -> None:
         """What ``batch`` tells, in the order it happened: robots joined, telemetry, log
-        lines (each told to the listeners with its robot's state then); then the hooks due
-        (a batch of the recording)."""
+        lines (each told to the listeners with its robot's state then); then (``step``) the
+        hooks due: a batch of the recording. (The last batch is not a step: closing the
+        recorder sends it, in one flush rather than two.)"""
         self.now_s = batch.now_s
         if not (isinstance(batch.layout, str) and batch.layout == NO_LAYOUT_CHANGE):
             self.layout = batch.layout
@@ -140,6 +141,8 @@ class MirrorSession:
                 handle.state = line.state
             for listener in list(self.listeners):
                 listener(line.entry)
+        if not step:
+            return
         due, self._due = self._due, []
         for hook in due:
             hook(self)

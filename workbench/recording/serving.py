@@ -47,8 +47,8 @@ class Job:
         self.mirror.apply(batch)
 
     def close(self, batch: Batch | None) -> None:
-        if batch is not None:
-            self.batch(batch)
+        if batch is not None and self.mirror is not None:
+            self.mirror.apply(batch, step=False)  # sent by close's own flush
         self.recorder.close()
 
 
