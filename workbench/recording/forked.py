@@ -47,13 +47,12 @@ if TYPE_CHECKING:
 BATCH_STEPS = BLOCK_ROWS
 """Steps between two batches sent to the child: what is left to convert at close is at most
 this many rows a robot (about 2 ms for one robot), and a batch's fixed cost on the session's
-thread (a drain and a pipe write, about 0.2 ms) is paid every 41 s of session time."""
+thread (a drain and a socket write, about 0.2 ms) is paid every 41 s of session time."""
 
 RECORDER_ENV = "WORKBENCH_RECORDER"
 """Environment variable: ``auto`` (the default), ``inline`` (always in process) or
 ``forked`` (always in a child; an error where a session cannot be)."""
 CHOICES = ("auto", "inline", "forked")
-
 
 
 # ---------------------------------------------------------------------- choosing
@@ -80,6 +79,23 @@ def why_not_forked(session: Session, *, viewer: bool) -> str | None:
             return f"robot {robot_id} keeps no telemetry (it is polled)"
     if not hasattr(os, "fork"):
         return "this platform cannot fork a process"
+    return None
+
+
+def forked_recorder_for(save: Path, session: Session, *, viewer: bool,
+                        name: str | None = None) -> ForkedRecorder | None:
+    """A :class:`ForkedRecorder` saving ``session`` to ``save`` when ``WORKBENCH_RECORDER``
+    and the session allow one (:func:`why_not_forked`), else None (record it in process);
+    :class:`RecordingError` when ``WORKBENCH_RECORDER=forked`` insists where it cannot be."""
+    choice = recorder_choice()
+    if choice == "inline":
+        return None
+    reason = why_not_forked(session, viewer=viewer)
+    if reason is None:
+        return ForkedRecorder.open(save=save, name=name)
+    if choice == "forked":
+        raise RecordingError(f"{save}: cannot record this session in a child process "
+                             f"({RECORDER_ENV}=forked): {reason}")
     return None
 
 

@@ -59,23 +59,11 @@ def recorder_from_options(save: Path | None, spawn: bool, connect: bool | str | 
     if save is None and not spawn and url is None:
         return None
     if save is not None and session is not None:
-        from workbench.recording.forked import (
-            RECORDER_ENV,
-            ForkedRecorder,
-            recorder_choice,
-            why_not_forked,
-        )
+        from workbench.recording.forked import forked_recorder_for
 
-        choice = recorder_choice()
-        if choice != "inline":
-            reason = why_not_forked(session, viewer=spawn or url is not None)
-            if reason is None:
-                return ForkedRecorder.open(save=save, name=name)
-            if choice == "forked":
-                from workbench.errors import RecordingError
-
-                raise RecordingError(f"{save}: cannot record this session in a child process"
-                                     f" ({RECORDER_ENV}=forked): {reason}")
+        forked = forked_recorder_for(save, session, viewer=spawn or url is not None, name=name)
+        if forked is not None:
+            return forked
     from workbench.recording.recorder import SessionRecorder
     from workbench.recording.sinks import connect_url as full_url
 

@@ -148,17 +148,22 @@ class RecordingServer:
         """Post one message (with copies of ``fds``): queued, and written as far as the
         child takes it now (:meth:`MessageSocket.post`). The ending signals wait meanwhile
         (the queue must know what was written)."""
-        try:
-            with _signals_held():
-                self.conn.post((kind, payload), fds)
-        except OSError:
-            raise self.gone() from None
+        with self._writing(ANSWER_TIMEOUT_S):
+            self.conn.post((kind, payload), fds, ANSWER_TIMEOUT_S)
 
     def flush(self, timeout_s: float = ANSWER_TIMEOUT_S) -> None:
         """Wait until the child has taken every message posted."""
+        with self._writing(timeout_s):
+            self.conn.flush(timeout_s)
+
+    @contextlib.contextmanager
+    def _writing(self, timeout_s: float) -> Iterator[None]:
+        """Within the block, the ending signals wait (the queue must know what was
+        written); a child that took nothing for ``timeout_s`` is stopped, and one that went
+        away said so, as :class:`RecordingError`."""
         try:
             with _signals_held():
-                self.conn.flush(timeout_s)
+                yield
         except TimeoutError:
             self.kill()
             raise RecordingError(f"the recording process {self.pid} took nothing for "

@@ -58,11 +58,13 @@ class MessageSocket:
 
     # ------------------------------------------------------------------ sending
 
-    def post(self, message: Any, fds: Sequence[int] = ()) -> None:
+    def post(self, message: Any, fds: Sequence[int] = (), timeout_s: float | None = None
+             ) -> None:
         """Queue ``message``, with copies of the file descriptors ``fds`` (at most
         :data:`MAX_FDS`, sent with its first byte), and write what the socket takes now
-        (all of it, waiting, when more than :data:`MAX_QUEUED_BYTES` are queued). Raises
-        ``OSError`` (``BrokenPipeError``) when the other end is closed."""
+        (all of it, waiting up to ``timeout_s``, when more than :data:`MAX_QUEUED_BYTES` are
+        queued: ``TimeoutError`` then). Raises ``OSError`` (``BrokenPipeError``) when the
+        other end is closed."""
         if len(fds) > MAX_FDS:
             raise ValueError(f"{len(fds)} file descriptors: a message carries at most {MAX_FDS}")
         buffers: list[pickle.PickleBuffer] = []
@@ -74,12 +76,12 @@ class MessageSocket:
         self._queue.append((head, [os.dup(fd) for fd in fds]))
         self._queue.extend((view, []) for view in views)
         self._queued_bytes += FRAME.size + rest
-        self._write(None, whole=self._queued_bytes > MAX_QUEUED_BYTES)
+        self._write(timeout_s, whole=self._queued_bytes > MAX_QUEUED_BYTES)
 
     def send(self, message: Any, fds: Sequence[int] = (), timeout_s: float | None = None
              ) -> None:
         """:meth:`post` ``message`` and :meth:`flush`."""
-        self.post(message, fds)
+        self.post(message, fds, timeout_s)
         self.flush(timeout_s)
 
     def flush(self, timeout_s: float | None = None) -> None:
